@@ -1,0 +1,293 @@
+"""The benchmark's spec tables (DESIGN.md sections 3 and 4) as data.
+
+Registration, the evaluation protocol, the results table and the CLI all read these tables; nothing
+else lists heads, observation keys or env ids by hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+# Observation keys (CrossFormer repo naming).
+IMAGE_PRIMARY = "image_primary"
+IMAGE_HIGH = "image_high"
+IMAGE_NAV = "image_nav"
+IMAGE_LEFT_WRIST = "image_left_wrist"
+IMAGE_RIGHT_WRIST = "image_right_wrist"
+PROPRIO_BIMANUAL = "proprio_bimanual"
+PROPRIO_QUADRUPED = "proprio_quadruped"
+IMAGE_KEYS = (IMAGE_PRIMARY, IMAGE_HIGH, IMAGE_NAV, IMAGE_LEFT_WRIST, IMAGE_RIGHT_WRIST)
+PROPRIO_DIMS = MappingProxyType({PROPRIO_BIMANUAL: 14, PROPRIO_QUADRUPED: 59})
+
+# Task keys: they travel in the reset ``info["task"]`` dict, not in the observation (see README,
+# "Where the task travels").
+LANGUAGE_INSTRUCTION = "language_instruction"
+
+
+@dataclass(frozen=True)
+class HeadSpec:
+    """One action head: its action type, dimension and chunk size (number of readout tokens)."""
+
+    name: str
+    action: str
+    action_dim: int
+    chunk: int
+
+
+HEADS: MappingProxyType[str, HeadSpec] = MappingProxyType(
+    {
+        h.name: h
+        for h in (
+            HeadSpec("single_arm", "delta end-effector xyz, delta rpy, gripper", 7, 4),
+            HeadSpec("nav", "2-D waypoint relative to the robot", 2, 4),
+            HeadSpec("bimanual", "absolute joint positions, 2 x (6 + gripper)", 14, 100),
+            HeadSpec("quadruped", "joint position targets", 12, 1),
+        )
+    }
+)
+
+
+@dataclass(frozen=True)
+class EmbodimentSpec:
+    """A simulated robot: the head it is controlled through, its control rate and its sensors."""
+
+    name: str
+    head: str
+    control_hz: float
+    cameras: tuple[str, ...]
+    proprio: str | None = None
+    paper_dataset: str = ""
+
+
+EMBODIMENTS: MappingProxyType[str, EmbodimentSpec] = MappingProxyType(
+    {
+        e.name: e
+        for e in (
+            EmbodimentSpec("WidowX", "single_arm", 5.0, (IMAGE_PRIMARY,), None, "Bridge"),
+            EmbodimentSpec("Franka", "single_arm", 15.0, (IMAGE_PRIMARY,), None, "Franka-tabletop"),
+            EmbodimentSpec(
+                "ALOHA",
+                "bimanual",
+                20.0,
+                (IMAGE_HIGH, IMAGE_LEFT_WRIST, IMAGE_RIGHT_WRIST),
+                PROPRIO_BIMANUAL,
+                "ALOHA-multi-task",
+            ),
+            EmbodimentSpec("LoCoBot", "nav", 4.0, (IMAGE_NAV,), None, "GNM"),
+            EmbodimentSpec("Go1", "quadruped", 20.0, (), PROPRIO_QUADRUPED, "Go1-walk"),
+            EmbodimentSpec("Tello", "nav", 4.0, (IMAGE_NAV,), None, ""),
+        )
+    }
+)
+
+# Task modalities and metrics.
+LANGUAGE = "language"
+GOAL_IMAGE = "goal_image"
+TOPOLOGICAL_MAP = "topological_map"
+PROPRIO_ONLY = "proprio"
+SUCCESS = "success"
+SUBGOAL_FRACTION = "subgoal_fraction"
+NORMALIZED_REWARD = "normalized_reward"
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """One row of the benchmark's env table.
+
+    ``entry_point`` is ``None`` while the env is not built yet: it is then listed but not
+    registered, and ``--suite paper`` reports it as missing. ``paper_trials`` counts trials (or
+    locations, see ``trial_unit``) as in the paper's detailed results table.
+    """
+
+    id: str
+    embodiment: str
+    task: str
+    modality: str
+    paper_trials: int
+    metric: str
+    max_episode_steps: int
+    entry_point: str | None = None
+    trial_unit: str = "trials"
+    paper_score: float | None = None
+
+    @property
+    def head(self) -> str:
+        return EMBODIMENTS[self.embodiment].head
+
+    @property
+    def control_hz(self) -> float:
+        return EMBODIMENTS[self.embodiment].control_hz
+
+    @property
+    def registered(self) -> bool:
+        return self.entry_point is not None
+
+
+_WIDOWX = "crossformer_bench.envs.widowx"
+
+# ``paper_score`` is CrossFormer's score in the paper's detailed results table, for reference.
+ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
+    {
+        s.id: s
+        for s in (
+            EnvSpec(
+                "CrossFormer/WidowX-SpoonOnCloth-v0",
+                "WidowX",
+                "put the spoon on the cloth",
+                LANGUAGE,
+                12,
+                SUCCESS,
+                60,
+                f"{_WIDOWX}.spoon_on_cloth:WidowXSpoonOnClothEnv",
+                paper_score=0.25,
+            ),
+            EnvSpec(
+                "CrossFormer/WidowX-CarrotOnPlate-v0",
+                "WidowX",
+                "put the carrot on the plate",
+                LANGUAGE,
+                12,
+                SUCCESS,
+                60,
+                f"{_WIDOWX}.carrot_on_plate:WidowXCarrotOnPlateEnv",
+                paper_score=0.33,
+            ),
+            EnvSpec(
+                "CrossFormer/WidowX-MushroomInPot-v0",
+                "WidowX",
+                "put the mushroom in the pot",
+                GOAL_IMAGE,
+                12,
+                SUCCESS,
+                60,
+                f"{_WIDOWX}.mushroom_in_pot:WidowXMushroomInPotEnv",
+                paper_score=0.25,
+            ),
+            EnvSpec(
+                "CrossFormer/WidowX-ClothOnSaucer-v0",
+                "WidowX",
+                "put the cloth on the saucer",
+                GOAL_IMAGE,
+                12,
+                SUCCESS,
+                60,
+                f"{_WIDOWX}.cloth_on_saucer:WidowXClothOnSaucerEnv",
+                paper_score=0.75,
+            ),
+            EnvSpec(
+                "CrossFormer/Franka-SweepPinecones-v0",
+                "Franka",
+                "sweep the pinecones into the dustpan",
+                LANGUAGE,
+                27,
+                SUCCESS,
+                300,
+                paper_score=0.41,
+            ),
+            EnvSpec(
+                "CrossFormer/Franka-FlipPot-v0",
+                "Franka",
+                "flip the pot upright",
+                LANGUAGE,
+                12,
+                SUCCESS,
+                300,
+                paper_score=0.83,
+            ),
+            EnvSpec(
+                "CrossFormer/ALOHA-Uncap-v0",
+                "ALOHA",
+                "uncap the pen",
+                LANGUAGE,
+                10,
+                SUCCESS,
+                400,
+                paper_score=0.80,
+            ),
+            EnvSpec(
+                "CrossFormer/ALOHA-CutSushi-v0",
+                "ALOHA",
+                "use the knife to cut the sushi",
+                LANGUAGE,
+                10,
+                SUCCESS,
+                400,
+                paper_score=0.60,
+            ),
+            EnvSpec(
+                "CrossFormer/LoCoBot-ObstacleAvoidance-v0",
+                "LoCoBot",
+                "obstacle avoidance",
+                TOPOLOGICAL_MAP,
+                2,
+                SUBGOAL_FRACTION,
+                400,
+                trial_unit="locations",
+                paper_score=0.95,
+            ),
+            EnvSpec(
+                "CrossFormer/LoCoBot-Cornering-v0",
+                "LoCoBot",
+                "cornering",
+                TOPOLOGICAL_MAP,
+                2,
+                SUBGOAL_FRACTION,
+                400,
+                trial_unit="locations",
+                paper_score=0.95,
+            ),
+            EnvSpec(
+                "CrossFormer/LoCoBot-SharpCornering-v0",
+                "LoCoBot",
+                "sharp cornering",
+                TOPOLOGICAL_MAP,
+                2,
+                SUBGOAL_FRACTION,
+                400,
+                trial_unit="locations",
+                paper_score=0.88,
+            ),
+            EnvSpec(
+                "CrossFormer/Go1-Walk-v0",
+                "Go1",
+                "walk forward",
+                PROPRIO_ONLY,
+                1,
+                NORMALIZED_REWARD,
+                30000,
+                trial_unit="runs of 25 simulated minutes",
+                paper_score=1.0,
+            ),
+            EnvSpec(
+                "CrossFormer/Tello-Cornering-v0",
+                "Tello",
+                "cornering",
+                TOPOLOGICAL_MAP,
+                3,
+                SUBGOAL_FRACTION,
+                400,
+                trial_unit="locations",
+                paper_score=0.82,
+            ),
+        )
+    }
+)
+
+# Embodiments left out of the paper's best-prior-method average (no prior imitation method).
+EXCLUDED_FROM_BEST_PRIOR_AVERAGE = ("Go1",)
+
+
+def env_spec(env_id: str) -> EnvSpec:
+    """The spec row for ``env_id`` (with or without the ``crossformer_bench:`` prefix)."""
+    env_id = env_id.removeprefix("crossformer_bench:")
+    try:
+        return ENVS[env_id]
+    except KeyError:
+        valid = "\n  ".join(ENVS)
+        raise KeyError(f"unknown env id {env_id!r}; valid ids:\n  {valid}") from None
+
+
+def registered_env_ids() -> list[str]:
+    """Ids of the envs that are built (have an entry point), in table order."""
+    return [s.id for s in ENVS.values() if s.registered]

@@ -1,0 +1,265 @@
+"""Plumbing shared by every MuJoCo env: seeding, headless rendering, action checks, divergence.
+
+Subclasses fill small hooks (``_reset_scene``, ``_apply_action``, ``_observe``, ``_evaluate``)
+and never touch ``reset``/``step`` themselves, so every env checks actions, reports failures and
+renders the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from crossformer_bench.spec import ENVS, EnvSpec
+
+# MuJoCo warnings that mean the simulation state can no longer be trusted.
+_DIVERGENCE_WARNINGS = {
+    mujoco.mjtWarning.mjWARN_BADQACC: "bad qacc (MuJoCo reset the state)",
+    mujoco.mjtWarning.mjWARN_BADQPOS: "bad qpos",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "bad qvel",
+}
+
+
+@dataclass
+class Evaluation:
+    """What a task's ``_evaluate`` reports after each control step.
+
+    ``score`` is the task metric of the spec (1/0 for success tasks, a fraction for navigation).
+    ``reward_terms`` are added up into the step reward and reported as ``info["reward_<term>"]``.
+    """
+
+    success: bool
+    score: float
+    reward_terms: dict[str, float] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+def fast_render_quality(model: mujoco.MjModel, width: int, height: int) -> None:
+    """No shadows and no multisampling (15-25x faster on a software renderer), and an offscreen
+    buffer large enough for the requested images."""
+    model.vis.quality.shadowsize = 0
+    model.vis.quality.offsamples = 0
+    model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), width)
+    model.vis.global_.offheight = max(int(model.vis.global_.offheight), height)
+
+
+class MujocoTaskEnv(gym.Env):
+    """Base of every env of the benchmark.
+
+    Subclasses set ``env_id`` (a key of ``spec.ENVS``) and implement the hooks. The base:
+
+    - builds the image observation spaces from the embodiment's cameras at ``image_size``;
+    - seeds ``self.np_random`` in ``reset`` and hands it to ``_reset_scene``, so ``reset(seed=s)``
+      gives the same episode, pixels included, in this process or another;
+    - checks every action: wrong shape, non-float dtype, NaN/inf or values outside the declared
+      bounds raise ``ValueError`` naming the problem;
+    - steps physics ``n_substeps`` times a control step and ends the episode as truncated, with
+      ``info["diverged"]`` saying why, when the state turns non-finite or MuJoCo warns;
+    - reports ``info["is_success"]``, ``info["score"]`` (the task metric) and the reward terms.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+    env_id: str = ""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        n_substeps: int,
+        image_size: tuple[int, int] | int = 128,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] | int | None = None,
+    ):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}"
+            )
+        self.task_spec: EnvSpec = ENVS[self.env_id]
+        self.image_size = _hw(image_size, "image_size")
+        self.render_size = _hw(render_size or image_size, "render_size")
+        self.render_mode = render_mode
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.n_substeps = int(n_substeps)
+        self.dt = self.model.opt.timestep * self.n_substeps
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
+        h, w = self.image_size
+        rh, rw = self.render_size
+        fast_render_quality(model, max(w, rw), max(h, rh))
+        self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self.cameras: dict[str, str] = dict(self.camera_names())
+        self.observation_space = spaces.Dict(
+            {
+                key: spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
+                for key in self.cameras
+            }
+            | self._extra_observation_spaces()
+        )
+        self.action_space = self._make_action_space()
+        self._task: dict[str, Any] = {}
+        self._steps = 0
+        self._success_ever = False
+
+    # ----- hooks -----------------------------------------------------------------------------
+    def camera_names(self) -> dict[str, str]:
+        """Map observation key -> MJCF camera name."""
+        raise NotImplementedError
+
+    def _extra_observation_spaces(self) -> dict[str, spaces.Space]:
+        """Non-image observation entries (proprio); none by default."""
+        return {}
+
+    def _make_action_space(self) -> spaces.Box:
+        raise NotImplementedError
+
+    def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
+        """Lay out a new episode from ``rng`` on a freshly reset ``self.data``; return the task
+        dict (``language_instruction`` and/or goal images)."""
+        raise NotImplementedError
+
+    def _apply_action(self, action: np.ndarray) -> None:
+        """Turn a checked action into actuator controls for the coming control step."""
+        raise NotImplementedError
+
+    def _after_substep(self) -> None:
+        """Called after every physics substep (e.g. to track contacts); nothing by default."""
+
+    def _observe_extra(self) -> dict[str, Any]:
+        return {}
+
+    def _evaluate(self) -> Evaluation:
+        raise NotImplementedError
+
+    def _step_info(self) -> dict[str, Any]:
+        """Per-step diagnostics added to ``info``; none by default."""
+        return {}
+
+    # ----- plumbing --------------------------------------------------------------------------
+    def render_camera(self, camera: str, size: tuple[int, int] | None = None) -> np.ndarray:
+        """Render MJCF camera ``camera`` at ``size`` (h, w) as a uint8 HxWx3 array."""
+        h, w = size or self.image_size
+        renderer = self._renderers.get((h, w))
+        if renderer is None:
+            renderer = mujoco.Renderer(self.model, height=h, width=w)
+            self._renderers[(h, w)] = renderer
+        renderer.update_scene(self.data, camera=camera)
+        return renderer.render().copy()
+
+    def _get_obs(self) -> dict[str, Any]:
+        obs = {key: self.render_camera(cam) for key, cam in self.cameras.items()}
+        obs.update(self._observe_extra())
+        return obs
+
+    @property
+    def task(self) -> dict[str, Any]:
+        """The current episode's task (as returned in the reset ``info["task"]``)."""
+        return self._task
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        mujoco.mj_resetData(self.model, self.data)
+        self._task = self._reset_scene(self.np_random)
+        mujoco.mj_forward(self.model, self.data)
+        self._steps = 0
+        self._success_ever = False
+        self._warnings = self._warning_counts()
+        return self._get_obs(), {"task": self._task, **self._step_info()}
+
+    def check_action(self, action: Any) -> np.ndarray:
+        """Validate ``action`` against the action space; raise ``ValueError`` naming the problem."""
+        space = self.action_space
+        arr = np.asarray(action)
+        if arr.dtype.kind != "f":
+            raise ValueError(
+                f"action dtype must be floating point, got {arr.dtype} (action space {space})"
+            )
+        if arr.shape != space.shape:
+            raise ValueError(f"action shape must be {space.shape}, got {arr.shape}")
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise ValueError(f"action has non-finite values at indices {np.flatnonzero(bad).tolist()}")
+        tol = 1e-6
+        out = (arr < space.low - tol) | (arr > space.high + tol)
+        if out.any():
+            idx = np.flatnonzero(out).tolist()
+            raise ValueError(
+                f"action out of bounds at indices {idx}: values {arr[out].tolist()}, "
+                f"bounds low={space.low[out].tolist()} high={space.high[out].tolist()}"
+            )
+        return np.clip(arr.astype(np.float64), space.low, space.high)
+
+    def _warning_counts(self) -> dict[int, int]:
+        return {int(w): int(self.data.warning[w].number) for w in _DIVERGENCE_WARNINGS}
+
+    def _divergence(self) -> str | None:
+        d = self.data
+        for name in ("qpos", "qvel", "qacc"):
+            if not np.all(np.isfinite(getattr(d, name))):
+                return f"non-finite {name}"
+        counts = self._warning_counts()
+        for w, reason in _DIVERGENCE_WARNINGS.items():
+            if counts[int(w)] > self._warnings[int(w)]:
+                return f"MuJoCo warning: {reason} at t={d.time:.3f}s"
+        return None
+
+    def step(self, action: Any):
+        act = self.check_action(action)
+        self._apply_action(act)
+        diverged = None
+        for _ in range(self.n_substeps):
+            mujoco.mj_step(self.model, self.data)
+            diverged = self._divergence()
+            if diverged:
+                break
+            self._after_substep()
+        self._steps += 1
+        if diverged:
+            info = {"diverged": diverged, "is_success": False, "score": 0.0, "task": self._task}
+            return self._safe_obs(), 0.0, False, True, info
+        ev = self._evaluate()
+        self._success_ever |= ev.success
+        reward = float(sum(ev.reward_terms.values()))
+        info = {
+            "is_success": bool(ev.success),
+            "score": float(ev.score),
+            **{f"reward_{k}": float(v) for k, v in ev.reward_terms.items()},
+            **ev.metrics,
+            **self._step_info(),
+        }
+        return self._get_obs(), reward, bool(ev.success), False, info
+
+    def _safe_obs(self) -> dict[str, Any]:
+        """Observation after divergence: zeros, since rendering a broken state is meaningless."""
+        return {
+            k: np.zeros(s.shape, dtype=s.dtype) for k, s in self.observation_space.spaces.items()
+        }
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        first = next(iter(self.cameras.values()))
+        return self.render_camera(first, self.render_size)
+
+    def close(self) -> None:
+        for renderer in self._renderers.values():
+            renderer.close()
+        self._renderers.clear()
+
+
+def _hw(size: tuple[int, int] | int, name: str) -> tuple[int, int]:
+    """Normalise an image size argument to (height, width) and validate it."""
+    if isinstance(size, int | np.integer):
+        size = (int(size), int(size))
+    if len(size) != 2 or any(not isinstance(v, int | np.integer) or v < 8 for v in size):
+        raise ValueError(f"{name} must be an int or (height, width) of ints >= 8, got {size!r}")
+    return int(size[0]), int(size[1])
+
+
+def angle_wrap(a: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (a + math.pi) % (2 * math.pi) - math.pi
