@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 APPROACH_HEIGHT = 0.07  # above the grasp point
 POS_TOL = 0.006
 DESCEND_TOL = 0.004
+DESCEND_SPEED = 0.025  # m per step for the last part of the way down, so the TCP tracks closely
 YAW_TOL = 0.05
 CLOSE_STEPS = 3
 OPEN_STEPS = 2
@@ -58,9 +59,11 @@ class PickPlaceExpert:
         r = self.env.controller.rot * wx.TOP_DOWN.inv()
         return float(r.as_euler("xyz")[2])
 
-    def _toward(self, target: np.ndarray, yaw: float, gripper: float) -> np.ndarray:
+    def _toward(
+        self, target: np.ndarray, yaw: float, gripper: float, speed: float = wx.MAX_DELTA_POS
+    ) -> np.ndarray:
         ctrl = self.env.controller
-        dpos = np.clip(target - ctrl.pos, -wx.MAX_DELTA_POS, wx.MAX_DELTA_POS)
+        dpos = np.clip(target - ctrl.pos, -speed, speed)
         desired = Rotation.from_euler("z", yaw) * wx.TOP_DOWN
         drot = (desired * ctrl.rot.inv()).as_euler("xyz")
         drot = np.clip(drot, -wx.MAX_DELTA_ROT, wx.MAX_DELTA_ROT)
@@ -83,7 +86,9 @@ class PickPlaceExpert:
         env = self.env
         if self.phase in ("approach", "descend"):
             self.plan = env.plan()
-            self.yaw = self._grip_yaw(self.plan.grasp_yaw)
+            if self.phase == "approach" or self.yaw is None:
+                wanted = self.plan.grasp_yaw
+                self.yaw = self._grip_yaw(self._current_yaw() if wanted is None else wanted)
         plan, yaw = self.plan, self.yaw
         above = plan.grasp_pos + np.array([0.0, 0.0, APPROACH_HEIGHT])
         carry = np.r_[plan.place_pos[:2], max(plan.carry_height, plan.place_pos[2])]
@@ -96,7 +101,7 @@ class PickPlaceExpert:
         if phase == "descend":
             if self._reached(plan.grasp_pos, DESCEND_TOL):
                 self.phase, self.counter = "close", 0
-            return self._toward(plan.grasp_pos, yaw, 1.0)
+            return self._toward(plan.grasp_pos, yaw, 1.0, DESCEND_SPEED)
         if phase == "close":
             self.counter += 1
             if self.counter >= CLOSE_STEPS:
@@ -113,7 +118,7 @@ class PickPlaceExpert:
         if phase == "lower":
             if self._reached(plan.place_pos, POS_TOL):
                 self.phase, self.counter = "open", 0
-            return self._toward(plan.place_pos, yaw, 0.0)
+            return self._toward(plan.place_pos, yaw, 0.0, DESCEND_SPEED)
         if phase == "open":
             self.counter += 1
             if self.counter >= OPEN_STEPS:

@@ -34,12 +34,13 @@ REST_ANG_VEL = 0.5  # rad/s
 class PickPlacePlan:
     """Where the expert grasps and releases, in world coordinates (what a task knows of itself).
 
-    ``grasp_pos``/``grasp_yaw``: TCP position and gripper yaw for the grasp. ``place_pos``: TCP
+    ``grasp_pos``/``grasp_yaw``: TCP position and gripper yaw for the grasp (``None``: any yaw,
+    for round objects). ``place_pos``: TCP
     position at release. ``carry_height``: TCP height while transporting.
     """
 
     grasp_pos: np.ndarray
-    grasp_yaw: float
+    grasp_yaw: float | None
     place_pos: np.ndarray
     carry_height: float = 0.15
 
@@ -133,6 +134,34 @@ class WidowXTabletopEnv(MujocoTaskEnv):
 
     def camera_names(self) -> dict[str, str]:
         return {IMAGE_PRIMARY: PRIMARY_CAMERA}
+
+    @staticmethod
+    def add_ring(
+        spec: mujoco.MjSpec,
+        body: str,
+        prefix: str,
+        radius: float,
+        half_height: float,
+        z: float,
+        rgba: tuple[float, float, float, float],
+        segments: int = 16,
+        thickness: float = 0.004,
+    ) -> None:
+        """Add a ring wall of ``segments`` boxes (a pot wall, a plate rim) to ``body``."""
+        parent = spec.body(body)
+        half_len = radius * np.tan(np.pi / segments) + thickness
+        for i in range(segments):
+            a = 2 * np.pi * i / segments
+            parent.add_geom(
+                spec.find_default("prop"),
+                name=f"{prefix}_{i}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[thickness, half_len, half_height],
+                pos=[radius * np.cos(a), radius * np.sin(a), z],
+                quat=[np.cos(a / 2), 0.0, 0.0, np.sin(a / 2)],
+                rgba=list(rgba),
+                mass=0.01,
+            )
 
     def _make_action_space(self) -> spaces.Box:
         dp, dr = wx.MAX_DELTA_POS, wx.MAX_DELTA_ROT

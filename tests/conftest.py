@@ -1,0 +1,19 @@
+"""Shared fixtures: the test-only env spec and a helper that runs it through the runner."""
+
+from __future__ import annotations
+
+import pytest
+from toy_env import TOY_SPEC
+
+from crossformer_bench.evaluation import RunConfig, evaluate
+
+
+@pytest.fixture
+def run_toy(tmp_path):
+    """Run the toy env (``policy``, ``protocol``, ...) into ``tmp_path / "run"``."""
+
+    def run(policy="scripted", protocol="paper", workers=1, out=None, **config):
+        cfg = RunConfig(policy=policy, protocol=protocol, image_size=8, **config)
+        return evaluate([TOY_SPEC], cfg, out or tmp_path / "run", workers=workers)
+
+    return run

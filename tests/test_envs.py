@@ -1,0 +1,141 @@
+"""Every registered env: Gymnasium's checker, determinism, bad actions, divergence, experts."""
+
+import hashlib
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from crossformer_bench import spec
+from crossformer_bench.policies import make_policy
+
+BUILT = spec.registered_env_ids()
+
+
+@pytest.fixture(scope="module", params=BUILT)
+def env(request):
+    e = gym.make(request.param, image_size=48)
+    yield e
+    e.close()
+
+
+def test_check_env(env):
+    check_env(env.unwrapped, skip_render_check=True)
+
+
+def _rollout_digest(env_id: str, seed: int, steps: int = 4) -> str:
+    env = gym.make(env_id, image_size=48)
+    h = hashlib.sha256()
+    obs, info = env.reset(seed=seed)
+    rng = np.random.default_rng(123)
+    for _ in range(steps):
+        for k in sorted(obs):
+            h.update(np.ascontiguousarray(obs[k]).tobytes())
+        for k in sorted(info["task"]) if "task" in info else []:
+            v = info["task"][k]
+            h.update(v.tobytes() if isinstance(v, np.ndarray) else str(v).encode())
+        a = rng.uniform(env.action_space.low, env.action_space.high).astype(np.float32)
+        obs, _, _, _, info = env.step(a)
+    env.close()
+    return h.hexdigest()
+
+
+_DIGEST_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+from test_envs import _rollout_digest
+print(_rollout_digest({env_id!r}, 7))
+"""
+
+
+@pytest.mark.parametrize("env_id", BUILT)
+def test_same_seed_same_episode_across_processes(env_id):
+    here = _rollout_digest(env_id, 7)
+    assert _rollout_digest(env_id, 7) == here
+    tests = str(__import__("pathlib").Path(__file__).parent)
+    out = subprocess.run(
+        [sys.executable, "-c", _DIGEST_SCRIPT.format(tests=tests, env_id=env_id)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.strip().splitlines()[-1] == here
+    assert _rollout_digest(env_id, 8) != here
+
+
+def test_seeds_randomise_the_scene(env):
+    a, _ = env.reset(seed=1)
+    b, _ = env.reset(seed=2)
+    assert not np.array_equal(a["image_primary"], b["image_primary"])
+
+
+@pytest.mark.parametrize(
+    ("make_bad", "message"),
+    [
+        (lambda s: np.full(s.shape, np.nan, dtype=np.float32), "non-finite"),
+        (lambda s: np.r_[np.zeros(s.shape[0] - 1), np.inf].astype(np.float32), "non-finite"),
+        (lambda s: np.zeros(s.shape[0] + 1, dtype=np.float32), "shape"),
+        (lambda s: np.zeros((1, *s.shape), dtype=np.float32), "shape"),
+        (lambda s: np.zeros(s.shape, dtype=np.int64), "dtype"),
+        (lambda s: (s.high + 1.0).astype(np.float32), "out of bounds"),
+        (lambda s: ["a"] * s.shape[0], "dtype"),
+    ],
+)
+def test_bad_actions_raise_value_error(env, make_bad, message):
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(make_bad(env.action_space))
+
+
+def test_divergence_truncates_with_reason(env):
+    env.reset(seed=0)
+    env.unwrapped.data.qvel[:] = 1e12
+    _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    assert truncated and not terminated
+    assert "diverged" in info and info["is_success"] is False
+
+
+def _run(env, policy_name: str, seed: int) -> dict:
+    obs, info = env.reset(seed=seed)
+    policy = make_policy(policy_name, env)
+    policy.reset(info["task"], seed=seed)
+    while True:
+        for a in policy.act(obs):
+            obs, _, terminated, truncated, info = env.step(a.astype(np.float32))
+            if terminated or truncated:
+                return info
+
+
+def test_expert_solves_a_few_seeds(env):
+    for seed in (0, 1, 2):
+        info = _run(env, "scripted", seed)
+        assert info["is_success"] and info["score"] == 1.0 and info["partial_success"]
+
+
+def test_random_policy_fails(env):
+    for seed in (0, 1):
+        assert not _run(env, "random", seed)["is_success"]
+
+
+def test_goal_image_shows_the_solved_scene():
+    env = gym.make("CrossFormer/WidowX-MushroomInPot-v0", image_size=64)
+    obs, info = env.reset(seed=3)
+    goal = info["task"]["image_primary"]
+    assert goal.shape == obs["image_primary"].shape and goal.dtype == np.uint8
+    assert not np.array_equal(goal, obs["image_primary"])
+    again, _ = env.reset(seed=3)
+    assert np.array_equal(again["image_primary"], obs["image_primary"])
+    env.close()
+
+
+def test_prefix_form_works_without_import():
+    code = (
+        "import gymnasium as gym; "
+        "e = gym.make('crossformer_bench:CrossFormer/WidowX-CarrotOnPlate-v0', image_size=32); "
+        "e.reset(seed=0); print('ok')"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().endswith("ok")
