@@ -256,7 +256,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 1,
                 NORMALIZED_REWARD,
                 30000,
-                trial_unit="runs of 25 simulated minutes",
+                trial_unit="run(s) of 25 simulated minutes",
                 paper_score=1.0,
             ),
             EnvSpec(

@@ -94,10 +94,7 @@ class MujocoTaskEnv(gym.Env):
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
         self.cameras: dict[str, str] = dict(self.camera_names())
         self.observation_space = spaces.Dict(
-            {
-                key: spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
-                for key in self.cameras
-            }
+            {key: spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8) for key in self.cameras}
             | self._extra_observation_spaces()
         )
         self.action_space = self._make_action_space()
@@ -182,7 +179,9 @@ class MujocoTaskEnv(gym.Env):
             raise ValueError(f"action shape must be {space.shape}, got {arr.shape}")
         bad = ~np.isfinite(arr)
         if bad.any():
-            raise ValueError(f"action has non-finite values at indices {np.flatnonzero(bad).tolist()}")
+            raise ValueError(
+                f"action has non-finite values at indices {np.flatnonzero(bad).tolist()}"
+            )
         tol = 1e-6
         out = (arr < space.low - tol) | (arr > space.high + tol)
         if out.any():

@@ -21,7 +21,9 @@ def make_policy(name: str, env: gym.Env, **kwargs) -> Policy:
     try:
         factory = POLICIES[name]
     except KeyError:
-        raise ValueError(f"unknown policy {name!r}; valid policies: {', '.join(POLICIES)}") from None
+        raise ValueError(
+            f"unknown policy {name!r}; valid policies: {', '.join(POLICIES)}"
+        ) from None
     return factory(env, **kwargs)
 
 

@@ -31,13 +31,13 @@ class Policy(ABC):
 
     @abstractmethod
     def reset(self, task: dict[str, Any], seed: int | None = None) -> None:
-        """Start a new episode conditioned on ``task``; ``seed`` makes stochastic policies repeat."""
+        """Start an episode conditioned on ``task``; ``seed`` makes stochastic policies repeat."""
 
     @abstractmethod
     def act(self, observation: dict[str, Any]) -> np.ndarray:
         """Return the next action chunk, shape ``(horizon, action_dim)``."""
 
-    def close(self) -> None:
+    def close(self) -> None:  # noqa: B027 - optional hook, most policies hold nothing
         """Release resources (models, renderers); the default holds none."""
 
 
@@ -47,8 +47,9 @@ class ChunkExecutor:
     ``mode="receding"`` executes the first ``execute`` actions of each chunk (all of it when
     ``execute`` is None). ``mode="ensemble"`` queries the policy every step and averages every
     still-valid prediction for the current step with weights ``exp(-k * i)``, ``i = 0`` for the
-    oldest prediction, as ACT does. Actions outside the action space are clipped to its bounds here, explicitly, and counted in
-    ``clipped`` so a report can say how often a policy asked for more than the robot can do.
+    oldest prediction, as ACT does. Actions outside the action space are clipped to its bounds
+    here, explicitly, and counted in ``clipped`` so a report can say how often a policy asked for
+    more than the robot can do.
     """
 
     def __init__(
@@ -108,4 +109,6 @@ class ChunkExecutor:
         clipped = np.clip(action, self._low, self._high)
         if not np.array_equal(clipped, action):
             self.clipped += 1
-        return clipped.astype(self.policy.action_space.dtype).reshape(self.policy.action_space.shape)
+        return clipped.astype(self.policy.action_space.dtype).reshape(
+            self.policy.action_space.shape
+        )

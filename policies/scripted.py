@@ -23,7 +23,9 @@ class ScriptedPolicy(Policy):
         super().__init__(env)
         make_expert = getattr(env.unwrapped, "make_expert", None)
         if make_expert is None:
-            raise ValueError(f"env {env.unwrapped.spec.id if env.unwrapped.spec else env} has no expert")
+            raise ValueError(
+                f"env {env.unwrapped.spec.id if env.unwrapped.spec else env} has no expert"
+            )
         self.expert = make_expert(noise=noise)
 
     def reset(self, task: dict[str, Any], seed: int | None = None) -> None:

@@ -48,7 +48,7 @@ class Protocol:
         return max(spec.paper_trials, self.min_trials)
 
     def seeds(self, spec: EnvSpec, trials: int | None = None) -> range:
-        """The episode seeds for ``spec``: ``trials`` (default the protocol's count) from the block."""
+        """The seeds of ``trials`` episodes (default: the protocol's count) on ``spec``."""
         n = self.trials(spec) if trials is None else trials
         if not 1 <= n <= SEED_BLOCK:
             raise ValueError(f"trials must be in [1, {SEED_BLOCK}], got {n}")
@@ -80,12 +80,15 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     """Wilson score interval for a binomial proportion: well behaved at 0 and n successes."""
     if n < 1 or not 0 <= successes <= n:
         raise ValueError(f"need 0 <= successes <= n and n >= 1, got {successes}/{n}")
-    z = stats.norm.ppf(0.5 + confidence / 2)
+    z = float(stats.norm.ppf(0.5 + confidence / 2))
     p = successes / n
     denom = 1 + z**2 / n
     center = (p + z**2 / (2 * n)) / denom
     half = z / denom * math.sqrt(p * (1 - p) / n + z**2 / (4 * n**2))
-    return max(0.0, center - half), min(1.0, center + half)
+    # At 0 or n successes one bound is exactly 0 or 1; computed, it is off by rounding.
+    low = 0.0 if successes == 0 else center - half
+    high = 1.0 if successes == n else center + half
+    return low, high
 
 
 def t_interval(scores: Sequence[float], confidence: float = 0.95) -> tuple[float, float]:
@@ -95,7 +98,7 @@ def t_interval(scores: Sequence[float], confidence: float = 0.95) -> tuple[float
         raise ValueError(f"a t-interval needs at least 2 scores, got {n}")
     mean = math.fsum(scores) / n
     sd = math.sqrt(math.fsum((s - mean) ** 2 for s in scores) / (n - 1))
-    half = stats.t.ppf(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n)
+    half = float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * sd / math.sqrt(n)
     return mean - half, mean + half
 
 
@@ -124,4 +127,6 @@ def get_protocol(name: str) -> Protocol:
     try:
         return PROTOCOLS[name]
     except KeyError:
-        raise ValueError(f"unknown protocol {name!r}; valid protocols: {', '.join(PROTOCOLS)}") from None
+        raise ValueError(
+            f"unknown protocol {name!r}; valid protocols: {', '.join(PROTOCOLS)}"
+        ) from None

@@ -42,8 +42,9 @@ class WidowXCarrotOnPlateEnv(WidowXTabletopEnv):
 
     def _build_spec(self) -> mujoco.MjSpec:
         spec = super()._build_spec()
-        self.add_ring(spec, "plate", "plate_rim", PLATE_RADIUS - 0.004, 0.0045, 0.0065,
-                      (0.85, 0.85, 0.9, 1.0))
+        self.add_ring(
+            spec, "plate", "plate_rim", PLATE_RADIUS - 0.004, 0.0045, 0.0065, (0.85, 0.85, 0.9, 1.0)
+        )
         return spec
 
     def plan(self) -> PickPlacePlan:

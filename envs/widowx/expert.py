@@ -78,9 +78,10 @@ class PickPlaceExpert:
         ctrl = self.env.controller
         tcp, _ = self.env.robot.tcp_pose(self.env.data)
         yaw_ok = self.yaw is None or abs(angle_wrap(self._current_yaw() - self.yaw)) < YAW_TOL
-        return bool(
-            np.linalg.norm(target - ctrl.pos) < tol and np.linalg.norm(target - tcp) < 2 * tol
-        ) and yaw_ok
+        return (
+            bool(np.linalg.norm(target - ctrl.pos) < tol and np.linalg.norm(target - tcp) < tol)
+            and yaw_ok
+        )
 
     def act(self, observation=None) -> np.ndarray:
         env = self.env
@@ -91,7 +92,7 @@ class PickPlaceExpert:
                 self.yaw = self._grip_yaw(self._current_yaw() if wanted is None else wanted)
         plan, yaw = self.plan, self.yaw
         above = plan.grasp_pos + np.array([0.0, 0.0, APPROACH_HEIGHT])
-        carry = np.r_[plan.place_pos[:2], max(plan.carry_height, plan.place_pos[2])]
+        carry = np.r_[plan.place_pos[:2], plan.carry_height]
         lifted = np.r_[plan.grasp_pos[:2], plan.carry_height]
         phase = self.phase
         if phase == "approach":

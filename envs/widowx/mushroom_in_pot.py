@@ -13,7 +13,7 @@ POT_RIM = 0.003 + 2 * POT_WALL_HALF_HEIGHT  # rim height above the counter
 POT_FLOOR = 0.006
 IN_POT_RADIUS = 0.055
 MUSHROOM_Z = 0.012  # stem half height: the origin's height when standing
-CAP_CENTRE = 0.02  # cap centre above the mushroom's origin
+CAP_CENTRE = 0.019  # centre of the cap's gripping band above the mushroom's origin
 
 
 class WidowXMushroomInPotEnv(WidowXTabletopEnv):
@@ -45,14 +45,21 @@ class WidowXMushroomInPotEnv(WidowXTabletopEnv):
 
     def _build_spec(self) -> mujoco.MjSpec:
         spec = super()._build_spec()
-        self.add_ring(spec, "pot", "pot_wall", POT_RADIUS, POT_WALL_HALF_HEIGHT,
-                      POT_WALL_HALF_HEIGHT, (0.6, 0.62, 0.66, 1.0))
+        self.add_ring(
+            spec,
+            "pot",
+            "pot_wall",
+            POT_RADIUS,
+            POT_WALL_HALF_HEIGHT,
+            POT_WALL_HALF_HEIGHT,
+            (0.6, 0.62, 0.66, 1.0),
+        )
         return spec
 
     def plan(self) -> PickPlacePlan:
         pos = self.body_pos("mushroom")
         grasp = pos + np.array([0.0, 0.0, CAP_CENTRE + 0.012])
-        place = np.r_[self.body_pos("pot")[:2], POT_RIM + CAP_CENTRE + 0.012 + MUSHROOM_Z + 0.03]
+        place = np.r_[self.body_pos("pot")[:2], POT_RIM + CAP_CENTRE + 0.012 + MUSHROOM_Z + 0.015]
         return PickPlacePlan(grasp_pos=grasp, grasp_yaw=None, place_pos=place)
 
     def _solved_object_pose(self) -> tuple[np.ndarray, float]:

@@ -23,7 +23,8 @@ class WidowXSpoonOnClothEnv(WidowXTabletopEnv):
     ## Success
     Strict: the spoon's centre of mass lies over the cloth (inside its square, in the cloth's
     frame), the spoon touches the cloth (its tip may overhang the edge, as a real spoon on a dish
-    cloth does), no finger touches the spoon and it is at rest. Partial success (``info["partial_success"]``): the spoon was grasped off the table.
+    cloth does), no finger touches the spoon and it is at rest. Partial success
+    (``info["partial_success"]``): the spoon was grasped off the table.
 
     ## Version History
     - v0: initial version.

@@ -28,6 +28,12 @@ TABLE_GEOM = "table"
 SETTLE_S = 0.3
 REST_LIN_VEL = 0.03  # m/s: an object moving slower than this is at rest
 REST_ANG_VEL = 0.5  # rad/s
+# Objects are laid out in this box, within REACH of the base: the WidowX reaches about 0.47 m
+# with the gripper pointing down at the carry height.
+LAYOUT_LOW = np.array([0.2, -0.2])
+LAYOUT_HIGH = np.array([0.44, 0.2])
+REACH = 0.44
+CARRY_CLEARANCE = 0.10
 
 
 @dataclass(frozen=True)
@@ -36,13 +42,18 @@ class PickPlacePlan:
 
     ``grasp_pos``/``grasp_yaw``: TCP position and gripper yaw for the grasp (``None``: any yaw,
     for round objects). ``place_pos``: TCP
-    position at release. ``carry_height``: TCP height while transporting.
+    position at release.
     """
 
     grasp_pos: np.ndarray
     grasp_yaw: float | None
     place_pos: np.ndarray
-    carry_height: float = 0.15
+
+    @property
+    def carry_height(self) -> float:
+        """TCP height while transporting: the held object's underside (it was grasped resting on
+        the counter) then clears the tallest distractor (7 cm) by 3 cm."""
+        return float(max(self.place_pos[2], self.grasp_pos[2] + CARRY_CLEARANCE))
 
 
 class WidowXTabletopEnv(MujocoTaskEnv):
@@ -216,18 +227,17 @@ class WidowXTabletopEnv(MujocoTaskEnv):
     def grasped(self, body: str) -> bool:
         """Both pads touch ``body`` and it is off the table."""
         geoms = self._body_geoms[body]
-        return (
-            all(self.contacting(geoms, {p}) for p in self._pad_geoms) and not self.on_table(body)
-        )
+        return all(self.contacting(geoms, {p}) for p in self._pad_geoms) and not self.on_table(body)
 
     # ----- layout ----------------------------------------------------------------------------
     def _sample_positions(
         self, rng: np.random.Generator, radii: list[float], low: np.ndarray, high: np.ndarray
     ) -> list[np.ndarray]:
-        """Rejection-sample xy positions in the box [low, high] with pairwise clearance."""
+        """Rejection-sample xy positions in the box [low, high], within ``REACH`` of the base,
+        with pairwise clearance."""
         for _ in range(1000):
             pts = [rng.uniform(low, high) for _ in radii]
-            ok = all(
+            ok = all(np.linalg.norm(p) <= REACH for p in pts) and all(
                 np.linalg.norm(pts[i] - pts[j]) >= radii[i] + radii[j]
                 for i in range(len(pts))
                 for j in range(i)
@@ -241,7 +251,7 @@ class WidowXTabletopEnv(MujocoTaskEnv):
         n = int(rng.integers(self.num_distractors[0], self.num_distractors[1] + 1))
         chosen = rng.choice(len(DISTRACTORS), size=n, replace=False)
         radii = [self.object_clearance, self.target_clearance] + [DISTRACTOR_RADIUS] * n
-        pts = self._sample_positions(rng, radii, np.array([0.2, -0.2]), np.array([0.44, 0.2]))
+        pts = self._sample_positions(rng, radii, LAYOUT_LOW, LAYOUT_HIGH)
         self.set_body_pose(
             self.object_body, np.r_[pts[0], self.object_z], rng.uniform(-np.pi, np.pi)
         )

@@ -7,8 +7,10 @@
       <freejoint name="mushroom"/>
       <geom name="mushroom_stem" class="prop" type="cylinder" size="0.009 0.012"
             rgba="0.93 0.88 0.78 1" mass="0.01"/>
-      <geom name="mushroom_cap" class="prop" type="ellipsoid" pos="0 0 0.02"
-            size="0.018 0.018 0.011" rgba="0.55 0.35 0.2 1" mass="0.01"/>
+      <geom name="mushroom_cap" class="prop" type="cylinder" pos="0 0 0.019"
+            size="0.016 0.007" rgba="0.55 0.35 0.2 1" mass="0.008"/>
+      <geom name="mushroom_dome" class="prop" type="ellipsoid" pos="0 0 0.026"
+            size="0.016 0.016 0.008" rgba="0.55 0.35 0.2 1" mass="0.004"/>
     </body>
     <body name="pot" pos="0.3 0.1 0.003">
       <freejoint name="pot"/>

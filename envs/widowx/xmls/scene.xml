@@ -3,7 +3,9 @@
      distractors (parked off the table when unused). Task files include this and add objects. -->
 <mujoco model="widowx_tabletop">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" cone="elliptic" impratio="10" integrator="implicitfast"/>
+  <option timestep="0.002" cone="elliptic" impratio="10" integrator="implicitfast">
+    <flag multiccd="enable"/>
+  </option>
   <visual>
     <quality shadowsize="0" offsamples="0"/>
     <global offwidth="640" offheight="480"/>

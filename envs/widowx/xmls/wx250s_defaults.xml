@@ -20,12 +20,12 @@
            solref="0.005 1"/>
   </equality>
   <actuator>
-    <position class="wx250s" name="waist" joint="waist" ctrlrange="-3.14158 3.14158" kp="80"/>
-    <position class="wx250s" name="shoulder" joint="shoulder" ctrlrange="-1.88496 1.98968" kp="120"/>
-    <position class="wx250s" name="elbow" joint="elbow" ctrlrange="-2.14675 1.60570" kp="100"/>
-    <position class="wx250s" name="forearm_roll" joint="forearm_roll" ctrlrange="-3.14158 3.14158" kp="40"/>
-    <position class="wx250s" name="wrist_angle" joint="wrist_angle" ctrlrange="-1.74533 2.14675" kp="40"/>
-    <position class="wx250s" name="wrist_rotate" joint="wrist_rotate" ctrlrange="-3.14158 3.14158" kp="20"/>
+    <position class="wx250s" name="waist" joint="waist" ctrlrange="-3.14158 3.14158" kp="80" kv="6"/>
+    <position class="wx250s" name="shoulder" joint="shoulder" ctrlrange="-1.88496 1.98968" kp="120" kv="8"/>
+    <position class="wx250s" name="elbow" joint="elbow" ctrlrange="-2.14675 1.60570" kp="100" kv="5"/>
+    <position class="wx250s" name="forearm_roll" joint="forearm_roll" ctrlrange="-3.14158 3.14158" kp="40" kv="3"/>
+    <position class="wx250s" name="wrist_angle" joint="wrist_angle" ctrlrange="-1.74533 2.14675" kp="40" kv="3"/>
+    <position class="wx250s" name="wrist_rotate" joint="wrist_rotate" ctrlrange="-3.14158 3.14158" kp="20" kv="2"/>
     <position class="wx250s" name="gripper" joint="left_finger" ctrlrange="0 0.022" kp="400"
               forcerange="-6 6"/>
   </actuator>

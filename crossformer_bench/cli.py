@@ -1,0 +1,217 @@
+"""The ``crossformer-bench`` command: list the envs, evaluate a policy, check leaderboard files."""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.markdown import Markdown
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from crossformer_bench import leaderboard
+from crossformer_bench.evaluation import (
+    PROTOCOLS,
+    RunConfig,
+    evaluate,
+    plot_results,
+    render_markdown,
+    summarize,
+)
+from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, plan
+from crossformer_bench.fileio import atomic_write
+from crossformer_bench.policies import POLICIES
+from crossformer_bench.spec import ENVS, EnvSpec
+
+app = typer.Typer(
+    help="CrossFormer's evaluation, rebuilt in MuJoCo: list the envs, evaluate a policy.",
+    no_args_is_help=True,
+    add_completion=False,
+)
+leaderboard_app = typer.Typer(help="Check leaderboard submission CSVs.", no_args_is_help=True)
+app.add_typer(leaderboard_app, name="leaderboard")
+console = Console()
+err_console = Console(stderr=True)
+
+
+@app.command("list")
+def list_envs() -> None:
+    """List every env of the benchmark, built or not."""
+    table = Table(title="crossformer-bench envs")
+    table.add_column("env id", no_wrap=True)
+    for col in ("embodiment", "head", "task modality", "paper trials", "metric", "built"):
+        table.add_column(col)
+    for s in ENVS.values():
+        table.add_row(
+            s.id,
+            s.embodiment,
+            s.head,
+            s.modality,
+            f"{s.paper_trials} {s.trial_unit}",
+            s.metric,
+            "yes" if s.registered else "no",
+        )
+    console.print(table)
+
+
+def _valid(names) -> str:
+    return "\n  " + "\n  ".join(names)
+
+
+def _resolve_suite(values: list[str]) -> tuple[list[EnvSpec], list[str]]:
+    """The built envs to run and the ids of the spec envs left out because they are not built."""
+    if "paper" in values:
+        if len(values) > 1:
+            raise typer.BadParameter("'paper' means every env; give it alone", param_hint="--suite")
+        return [s for s in ENVS.values() if s.registered], [
+            s.id for s in ENVS.values() if not s.registered
+        ]
+    specs: list[EnvSpec] = []
+    for v in dict.fromkeys(values):
+        if v == "extended":
+            raise typer.BadParameter(
+                "'extended' is a protocol: use --suite paper --protocol extended",
+                param_hint="--suite",
+            )
+        if v not in ENVS:
+            raise typer.BadParameter(
+                f"unknown env id {v!r}; valid: 'paper' or an env id:{_valid(ENVS)}",
+                param_hint="--suite",
+            )
+        if not ENVS[v].registered:
+            built = [s.id for s in ENVS.values() if s.registered]
+            raise typer.BadParameter(
+                f"{v} is not built yet; built envs:{_valid(built)}", param_hint="--suite"
+            )
+        specs.append(ENVS[v])
+    return specs, []
+
+
+@app.command("evaluate")
+def evaluate_cmd(
+    policy: Annotated[str, typer.Option(help=f"Policy name: {', '.join(POLICIES)}.")],
+    suite: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="'paper' (every env of the spec; the built ones run, the missing ones are "
+            "listed) or an env id (see `crossformer-bench list`). Repeat the option for several "
+            "env ids: --suite ID1 --suite ID2.",
+        ),
+    ] = None,
+    protocol: Annotated[
+        str, typer.Option(help=f"Evaluation protocol: {', '.join(PROTOCOLS)}.")
+    ] = "paper",
+    trials: Annotated[
+        int | None,
+        typer.Option(min=1, help="Trials per env, overriding the protocol's count."),
+    ] = None,
+    checkpoint: Annotated[
+        Path | None, typer.Option(exists=True, help="Checkpoint the policy loads.")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Output folder; default results/<policy>-<protocol>. Reruns resume."),
+    ] = None,
+    workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
+    image_size: Annotated[int, typer.Option(min=8, help="Camera image size (pixels).")] = 128,
+    name: Annotated[
+        str | None, typer.Option(help="Submission name in submission.csv; default the --out name.")
+    ] = None,
+) -> None:
+    """Evaluate a policy; writes episodes.jsonl, results.md, results.png and submission.csv."""
+    if policy not in POLICIES:
+        raise typer.BadParameter(
+            f"unknown policy {policy!r}; valid policies:{_valid(POLICIES)}", param_hint="--policy"
+        )
+    if protocol not in PROTOCOLS:
+        raise typer.BadParameter(
+            f"unknown protocol {protocol!r}; valid protocols:{_valid(PROTOCOLS)}",
+            param_hint="--protocol",
+        )
+    if (
+        checkpoint is not None
+        and "checkpoint" not in inspect.signature(POLICIES[policy]).parameters
+    ):
+        raise typer.BadParameter(
+            f"policy {policy!r} takes no checkpoint", param_hint="--checkpoint"
+        )
+    proto = PROTOCOLS[protocol]
+    specs, missing = _resolve_suite(suite or ["paper"])
+    try:
+        plan(specs, proto, trials)
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="--trials") from None
+    if missing:
+        err_console.print(f"[yellow]Not built yet, skipped:[/] {', '.join(missing)}")
+    if not specs:
+        err_console.print("[red]No built env in the suite: nothing to evaluate.[/]")
+        raise typer.Exit(1)
+    out = out or Path("results") / f"{policy}-{protocol}"
+    config = RunConfig(
+        policy=policy,
+        protocol=protocol,
+        trials=trials,
+        checkpoint=str(checkpoint.resolve()) if checkpoint else None,
+        image_size=image_size,
+    )
+
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=err_console) as bar:
+        task = bar.add_task(f"{policy} / {protocol}", total=None)
+        try:
+            episodes = evaluate(
+                specs,
+                config,
+                out,
+                workers=workers,
+                progress=lambda done, total: bar.update(task, completed=done, total=total),
+            )
+        except (RunConfigMismatch, EpisodeLogError) as e:
+            err_console.print(f"[red]error:[/] {e}")
+            raise typer.Exit(1) from None
+
+    results = summarize(episodes, specs, protocol)
+    table = render_markdown(results, config, missing)
+    atomic_write(out / "results.md", table)
+    plot_results(results, out / "results.png", f"{policy}: {protocol} protocol")
+    unmet = [f"{r.spec.id} ({r.trials})" for r in results if not proto.accepts(r.spec, r.trials)]
+    if unmet:
+        err_console.print(
+            f"[yellow]submission.csv not written:[/] trial counts do not meet protocol "
+            f"{protocol!r}: {', '.join(unmet)}"
+        )
+    else:
+        leaderboard.write_submission(
+            out / "submission.csv", results, config, name or out.name, ENVS
+        )
+    console.print(Markdown(table))
+    console.print(
+        f"Wrote {out}/: episodes.jsonl, results.md, results.png"
+        + ("" if unmet else ", submission.csv")
+    )
+
+
+@leaderboard_app.command("validate")
+def validate_cmd(
+    files: Annotated[list[Path], typer.Argument(help="Submission CSV files.")],
+) -> None:
+    """Check submission CSVs against leaderboard/SCHEMA.md; exit 1 if any is invalid."""
+    failed = False
+    for path in files:
+        try:
+            rows = leaderboard.validate(path, ENVS)
+        except leaderboard.SubmissionError as e:
+            err_console.print(f"[red]invalid:[/] {e}", highlight=False)
+            failed = True
+        else:
+            console.print(f"ok: {path} ({len(rows)} rows)")
+    if failed:
+        raise typer.Exit(1)

@@ -1,0 +1,259 @@
+"""Runs evaluation episodes, serially or in worker processes, and resumes from ``episodes.jsonl``.
+
+An output folder holds one run: ``run.json`` (policy, protocol, trials, checkpoint, image size,
+benchmark version) and ``episodes.jsonl`` (one finished episode a line, appended and flushed as
+episodes finish). A rerun with the same folder skips the (env_id, seed) pairs already recorded, and
+refuses to mix in episodes of a different configuration.
+"""
+
+from __future__ import annotations
+
+import json
+import multiprocessing
+import os
+import threading
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from crossformer_bench import __version__
+from crossformer_bench.evaluation.protocol import Protocol, get_protocol
+from crossformer_bench.fileio import atomic_write
+from crossformer_bench.policies import ChunkExecutor, make_policy
+from crossformer_bench.spec import EnvSpec
+
+EPISODES_FILE = "episodes.jsonl"
+CONFIG_FILE = "run.json"
+
+
+class RunConfigMismatch(ValueError):
+    """The output folder holds episodes of a different run configuration."""
+
+
+class EpisodeLogError(ValueError):
+    """``episodes.jsonl`` is corrupt somewhere other than a truncated last line."""
+
+
+class EpisodeFailed(RuntimeError):
+    """An episode raised; the message names the env and the seed."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What must be equal for two runs' episodes to be pooled in one output folder."""
+
+    policy: str
+    protocol: str
+    trials: int | None = None
+    checkpoint: str | None = None
+    image_size: int = 128
+    benchmark_version: str = __version__
+
+
+@dataclass(frozen=True)
+class Job:
+    """One episode to run; carries the env's spec so a worker can register a test-only env."""
+
+    spec: EnvSpec
+    seed: int
+    config: RunConfig
+
+
+def plan(
+    specs: Sequence[EnvSpec], protocol: Protocol, trials: int | None = None
+) -> list[tuple[EnvSpec, int]]:
+    """Every (spec, seed) pair of the run, in spec order then seed order."""
+    return [(s, seed) for s in specs for seed in protocol.seeds(s, trials)]
+
+
+def check_config(out_dir: Path, config: RunConfig) -> None:
+    """Write ``run.json``, or check that the one already there matches ``config``."""
+    path = out_dir / CONFIG_FILE
+    wanted = asdict(config)
+    if not path.exists():
+        if (out_dir / EPISODES_FILE).exists():
+            raise RunConfigMismatch(
+                f"{out_dir / EPISODES_FILE} exists without {CONFIG_FILE}: cannot tell which run "
+                "wrote it; use another --out or delete the folder"
+            )
+        atomic_write(path, json.dumps(wanted, indent=2) + "\n")
+        return
+    found = json.loads(path.read_text())
+    diff = [
+        f"{k}: {found.get(k)!r} there, {v!r} now" for k, v in wanted.items() if found.get(k) != v
+    ]
+    if diff:
+        raise RunConfigMismatch(
+            f"{path} was written by a different run ({'; '.join(diff)}); episodes of different "
+            "runs are never mixed: use another --out or delete the folder"
+        )
+
+
+def load_episodes(path: Path) -> list[dict[str, Any]]:
+    """The episodes recorded in ``path`` (none if missing).
+
+    A last line cut short by a killed run is dropped, and the file rewritten without it so that new
+    episodes append cleanly; a corrupt line elsewhere raises ``EpisodeLogError``.
+    """
+    if not path.exists():
+        return []
+    text = path.read_text(encoding="utf-8")
+    lines = text.split("\n")
+    complete = text.endswith("\n")
+    if complete:
+        lines.pop()
+    episodes = []
+    for i, line in enumerate(lines, start=1):
+        try:
+            record = json.loads(line)
+            if not isinstance(record, dict) or "env_id" not in record or "seed" not in record:
+                raise ValueError("not an episode record")
+        except ValueError as e:
+            if i == len(lines):
+                complete = False
+                break
+            raise EpisodeLogError(f"{path}:{i}: corrupt episode record ({e})") from None
+        episodes.append(record)
+    if not complete:
+        atomic_write(path, "".join(json.dumps(r) + "\n" for r in episodes))
+    return episodes
+
+
+def evaluate(
+    specs: Sequence[EnvSpec],
+    config: RunConfig,
+    out_dir: str | Path,
+    *,
+    workers: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Run every episode of ``plan(specs, protocol, config.trials)`` not yet in ``out_dir``.
+
+    ``specs`` are spec rows (the CLI passes rows of ``spec.ENVS``; tests pass rows of a test-only
+    env, whose ``entry_point`` the workers register). ``progress(done, total)`` is called once
+    before the first new episode and after each one. The policy gets ``checkpoint=`` when the
+    config names one. Returns the planned episodes (old and new) in plan order.
+    """
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    protocol = get_protocol(config.protocol)
+    unbuilt = [s.id for s in specs if s.entry_point is None]
+    if unbuilt:
+        raise ValueError(f"envs not built yet (no entry point): {', '.join(unbuilt)}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    pairs = plan(specs, protocol, config.trials)
+    check_config(out_dir, config)
+    log = out_dir / EPISODES_FILE
+    done = {(e["env_id"], e["seed"]): e for e in load_episodes(log)}
+    jobs = [Job(spec, seed, config) for spec, seed in pairs if (spec.id, seed) not in done]
+    total, count = len(pairs), len(pairs) - len(jobs)
+    if progress:
+        progress(count, total)
+    with log.open("a", encoding="utf-8") as f:
+        for record in _run_jobs(jobs, workers):
+            f.write(json.dumps(record) + "\n")
+            f.flush()
+            done[(record["env_id"], record["seed"])] = record
+            count += 1
+            if progress:
+                progress(count, total)
+    return [done[(spec.id, seed)] for spec, seed in pairs]
+
+
+def _run_jobs(jobs: list[Job], workers: int):
+    """Yield episode records as they finish: in this process for one worker, else in a pool."""
+    if not jobs:
+        return
+    if workers == 1:
+        cache: dict[str, tuple[gym.Env, ChunkExecutor]] = {}
+        try:
+            for job in jobs:
+                yield run_episode(job, cache)
+        finally:
+            _close(cache)
+        return
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=_exit_with_parent
+    )
+    try:
+        pending: set[Future] = {pool.submit(_worker_episode, job) for job in jobs}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                yield future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _exit_with_parent() -> None:
+    """Worker initializer: end the worker when the parent process dies (a killed run); pool
+    workers would otherwise wait for work forever."""
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=lambda: (parent.join(), os._exit(1)), daemon=True).start()
+
+
+# Each worker process keeps its envs (and the policy built for each) across episodes.
+_WORKER_CACHE: dict[str, tuple[gym.Env, ChunkExecutor]] = {}
+
+
+def _worker_episode(job: Job) -> dict[str, Any]:
+    return run_episode(job, _WORKER_CACHE)
+
+
+def run_episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[str, Any]:
+    """Run one episode: reset env and policy with the episode seed, step until it ends.
+
+    A failure is re-raised as ``EpisodeFailed`` naming the env and seed, so a crash in a worker
+    process says which episode to rerun.
+    """
+    try:
+        return _episode(job, cache)
+    except Exception as e:
+        raise EpisodeFailed(f"{job.spec.id} seed {job.seed}: {type(e).__name__}: {e}") from e
+
+
+def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[str, Any]:
+    spec, cfg = job.spec, job.config
+    if spec.id not in cache:
+        if spec.id not in gym.registry:
+            gym.register(
+                spec.id, entry_point=spec.entry_point, max_episode_steps=spec.max_episode_steps
+            )
+        env = gym.make(spec.id, image_size=cfg.image_size)
+        kwargs = {"checkpoint": cfg.checkpoint} if cfg.checkpoint else {}
+        cache[spec.id] = (env, ChunkExecutor(make_policy(cfg.policy, env, **kwargs)))
+    env, executor = cache[spec.id]
+    start = time.perf_counter()
+    obs, info = env.reset(seed=job.seed)
+    executor.reset(info["task"], seed=job.seed)
+    steps, terminated, truncated = 0, False, False
+    while not (terminated or truncated):
+        obs, _, terminated, truncated, info = env.step(executor(obs))
+        steps += 1
+    return {
+        "env_id": spec.id,
+        "seed": job.seed,
+        "success": bool(info.get("is_success", False)),
+        "score": float(info["score"]),
+        "steps": steps,
+        "wall_s": round(time.perf_counter() - start, 4),
+        "policy": cfg.policy,
+        "protocol": cfg.protocol,
+        "diverged": info.get("diverged"),
+        "clipped_steps": executor.clipped,
+    }
+
+
+def _close(cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> None:
+    for env, executor in cache.values():
+        executor.policy.close()
+        env.close()
+    cache.clear()

@@ -1,0 +1,107 @@
+"""The CLI: strict ids and policies with the valid lists, and a full evaluate on the toy env."""
+
+import json
+
+import pytest
+from toy_env import TOY_ID, TOY_SPEC
+from typer.testing import CliRunner
+
+from crossformer_bench import cli, leaderboard
+from crossformer_bench.spec import ENVS
+
+runner = CliRunner()
+
+
+def _run(*args):
+    return runner.invoke(cli.app, list(args), env={"COLUMNS": "200", "TERMINAL_WIDTH": "200"})
+
+
+def test_list_shows_every_env():
+    result = _run("list")
+    assert result.exit_code == 0
+    for env_id in ENVS:
+        assert env_id in result.output
+
+
+def test_unknown_policy_lists_the_valid_ones():
+    result = _run("evaluate", "--policy", "nope", "--suite", "paper")
+    assert result.exit_code != 0
+    assert "unknown policy 'nope'" in result.output
+    assert all(name in result.output for name in cli.POLICIES)
+    assert "Traceback" not in result.output
+
+
+@pytest.mark.parametrize("suite", ["CrossFormer/Nope-v0", TOY_ID])
+def test_unknown_env_id_lists_the_valid_ones(suite):
+    result = _run("evaluate", "--policy", "scripted", "--suite", suite)
+    assert result.exit_code != 0
+    assert f"unknown env id '{suite}'" in result.output
+    assert all(env_id in result.output for env_id in ENVS)
+
+
+def test_unknown_protocol_and_unbuilt_env():
+    result = _run("evaluate", "--policy", "random", "--protocol", "long")
+    assert result.exit_code != 0 and "paper" in result.output and "extended" in result.output
+    unbuilt = [s.id for s in ENVS.values() if not s.registered]
+    if unbuilt:
+        result = _run("evaluate", "--policy", "random", "--suite", unbuilt[0])
+        assert result.exit_code != 0 and "not built yet" in result.output
+
+
+def test_evaluate_writes_every_output_and_resumes(monkeypatch, tmp_path):
+    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    out = tmp_path / "out"
+    args = ["evaluate", "--policy", "scripted", "--suite", TOY_ID, "--out", str(out)]
+    result = _run(*args, "--image-size", "8")
+    assert result.exit_code == 0, result.output
+    assert "Reach the target" in result.output and "1.00 (4)" in result.output
+    assert {p.name for p in out.iterdir()} == {
+        "run.json",
+        "episodes.jsonl",
+        "results.md",
+        "results.png",
+        "submission.csv",
+    }
+    rows = leaderboard.validate(out / "submission.csv", cli.ENVS)
+    assert [(r["submission"], r["env_id"], r["trials"], r["score"]) for r in rows] == [
+        ("out", TOY_ID, 4, 1.0)
+    ]
+    assert len((out / "episodes.jsonl").read_text().splitlines()) == 4
+
+    result = _run(*args, "--image-size", "16")
+    assert result.exit_code == 1
+    assert "image_size: 8 there, 16 now" in result.output
+    assert json.loads((out / "run.json").read_text())["image_size"] == 8
+
+
+def test_trials_below_the_protocol_write_no_submission(monkeypatch, tmp_path):
+    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    out = tmp_path / "out"
+    result = _run(
+        "evaluate",
+        "--policy",
+        "random",
+        "--suite",
+        TOY_ID,
+        "--out",
+        str(out),
+        "--trials",
+        "2",
+        "--image-size",
+        "8",
+    )
+    assert result.exit_code == 0, result.output
+    assert "submission.csv not written" in result.output
+    assert not (out / "submission.csv").exists() and (out / "results.md").exists()
+
+
+def test_leaderboard_validate_command(tmp_path):
+    good = tmp_path / "good.csv"
+    row = "s,random,,CrossFormer/WidowX-SpoonOnCloth-v0,paper,success,12,0,,,128,0.1.0,2025-01-31"
+    good.write_text(",".join(leaderboard.COLUMNS) + "\n" + row + "\n")
+    bad = tmp_path / "bad.csv"
+    bad.write_text(good.read_text().replace(",12,", ",11,"))
+    assert _run("leaderboard", "validate", str(good)).exit_code == 0
+    result = _run("leaderboard", "validate", str(good), str(bad))
+    assert result.exit_code == 1
+    assert "bad.csv:2: trials must be exactly 12" in result.output
