@@ -4,14 +4,19 @@
 
 For each env: raw ``mujoco.mj_step`` steps/s on the env's own model, the env's physics steps/s
 inside ``env.step`` (control steps/s x substeps, IK, action checks and one render included), raw
-``mujoco.Renderer`` fps at the observation size against the env's own camera render, and the
-ratios. Ratios close to 1 mean the env's plumbing costs little on top of MuJoCo.
+``mujoco.Renderer`` fps at the observation size against the env's own camera render, and two
+ratios: env control steps/s over the raw cost of one control step (``n_substeps`` raw mj_steps plus
+one raw render), and env render fps over raw render fps. Ratios close to 1 mean the env's plumbing
+(IK, action checks, success tests) costs little on top of MuJoCo.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: it picks the backend then
 
 import gymnasium as gym
 import mujoco
@@ -50,11 +55,13 @@ def bench(env_id: str, steps: int, size: int) -> dict[str, float]:
     env_fps = _rate(lambda: u.render_camera(camera), steps)
     renderer.close()
     env.close()
+    raw_ctrl = 1.0 / (u.n_substeps / raw_step + 1.0 / raw_fps)
     return {
         "raw_mj_step_per_s": raw_step,
         "env_physics_steps_per_s": env_ctrl * u.n_substeps,
         "env_control_steps_per_s": env_ctrl,
-        "step_ratio": env_ctrl * u.n_substeps / raw_step,
+        "raw_control_steps_per_s": raw_ctrl,
+        "step_ratio": env_ctrl / raw_ctrl,
         "raw_render_fps": raw_fps,
         "env_render_fps": env_fps,
         "render_ratio": env_fps / raw_fps,
@@ -69,10 +76,11 @@ def main() -> None:
     args = parser.parse_args()
     print(
         f"crossformer_bench {crossformer_bench.__version__}, mujoco {mujoco.__version__}, "
-        f"MUJOCO_GL from the environment, {args.size}x{args.size} images"
+        f"MUJOCO_GL={os.environ['MUJOCO_GL']}, {args.size}x{args.size} images"
     )
     header = (
-        f"{'env':38s} {'raw mj_step/s':>13s} {'env phys/s':>10s} {'ctrl/s':>7s} {'ratio':>6s}"
+        f"{'env':38s} {'raw mj_step/s':>13s} {'env phys/s':>10s} {'raw ctrl/s':>10s}"
+        f" {'env ctrl/s':>10s} {'ratio':>6s}"
         f" {'raw fps':>8s} {'env fps':>8s} {'ratio':>6s}"
     )
     print(header)
@@ -80,7 +88,8 @@ def main() -> None:
         r = bench(env_id, args.steps, args.size)
         print(
             f"{env_id.removeprefix('CrossFormer/'):38s} {r['raw_mj_step_per_s']:13.0f}"
-            f" {r['env_physics_steps_per_s']:10.0f} {r['env_control_steps_per_s']:7.1f}"
+            f" {r['env_physics_steps_per_s']:10.0f} {r['raw_control_steps_per_s']:10.1f}"
+            f" {r['env_control_steps_per_s']:10.1f}"
             f" {r['step_ratio']:6.2f} {r['raw_render_fps']:8.0f} {r['env_render_fps']:8.0f}"
             f" {r['render_ratio']:6.2f}"
         )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -33,7 +34,8 @@ app = typer.Typer(
 )
 leaderboard_app = typer.Typer(help="Check leaderboard submission CSVs.", no_args_is_help=True)
 app.add_typer(leaderboard_app, name="leaderboard")
-console = Console()
+# Piped output (CI logs, files) gets a wide console so tables keep whole ids and words.
+console = Console(width=None if sys.stdout.isatty() else 160)
 err_console = Console(stderr=True)
 
 
@@ -43,7 +45,7 @@ def list_envs() -> None:
     table = Table(title="crossformer-bench envs")
     table.add_column("env id", no_wrap=True)
     for col in ("embodiment", "head", "task modality", "paper trials", "metric", "built"):
-        table.add_column(col)
+        table.add_column(col, no_wrap=True)
     for s in ENVS.values():
         table.add_row(
             s.id,

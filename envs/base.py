@@ -142,7 +142,14 @@ class MujocoTaskEnv(gym.Env):
         h, w = size or self.image_size
         renderer = self._renderers.get((h, w))
         if renderer is None:
-            renderer = mujoco.Renderer(self.model, height=h, width=w)
+            try:
+                renderer = mujoco.Renderer(self.model, height=h, width=w)
+            except mujoco.FatalError as e:
+                raise RuntimeError(
+                    f"MuJoCo could not create an offscreen OpenGL context ({e}). MuJoCo picks its "
+                    "backend when it is first imported: set MUJOCO_GL=egl (or osmesa) in the "
+                    "environment, or import crossformer_bench before mujoco."
+                ) from e
             self._renderers[(h, w)] = renderer
         renderer.update_scene(self.data, camera=camera)
         return renderer.render().copy()
@@ -209,13 +216,12 @@ class MujocoTaskEnv(gym.Env):
     def step(self, action: Any):
         act = self.check_action(action)
         self._apply_action(act)
-        diverged = None
         for _ in range(self.n_substeps):
             mujoco.mj_step(self.model, self.data)
-            diverged = self._divergence()
-            if diverged:
-                break
             self._after_substep()
+        # Checked once a control step: MuJoCo counts its warnings (and resets a state whose qacc
+        # blew up), so a divergence mid-step is still seen here.
+        diverged = self._divergence()
         self._steps += 1
         if diverged:
             info = {"diverged": diverged, "is_success": False, "score": 0.0, "task": self._task}

@@ -247,6 +247,7 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         "wall_s": round(time.perf_counter() - start, 4),
         "policy": cfg.policy,
         "protocol": cfg.protocol,
+        "partial_success": info.get("partial_success"),
         "diverged": info.get("diverged"),
         "clipped_steps": executor.clipped,
     }
