@@ -48,13 +48,9 @@ class WidowXCarrotOnPlateEnv(WidowXTabletopEnv):
         return spec
 
     def plan(self) -> PickPlacePlan:
-        yaw = self.body_yaw("carrot")
-        along = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        grasp = self.body_pos("carrot") + CARROT_GRASP_X * along
-        grasp[2] = self.body_pos("carrot")[2] + 0.012
-        place = self.body_pos("plate") + CARROT_GRASP_X * along
-        place[2] = PLATE_TOP + CARROT_Z + 0.012 + 0.01
-        return PickPlacePlan(grasp_pos=grasp, grasp_yaw=yaw, place_pos=place)
+        return self.plan_across_long_axis(
+            CARROT_GRASP_X, 0.012, PLATE_TOP + CARROT_Z + 0.012 + 0.01
+        )
 
     def _solved_object_pose(self) -> tuple[np.ndarray, float]:
         pos = self.body_pos("plate")

@@ -40,13 +40,9 @@ class WidowXSpoonOnClothEnv(WidowXTabletopEnv):
     target_z = CLOTH_Z
 
     def plan(self) -> PickPlacePlan:
-        yaw = self.body_yaw("spoon")
-        handle_dir = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-        grasp = self.body_pos("spoon") + SPOON_GRASP_X * handle_dir
-        grasp[2] = self.body_pos("spoon")[2] + 0.013
-        place = self.body_pos("cloth") + SPOON_GRASP_X * handle_dir
-        place[2] = CLOTH_Z + 0.006 + SPOON_Z + 0.013 + 0.01
-        return PickPlacePlan(grasp_pos=grasp, grasp_yaw=yaw, place_pos=place)
+        return self.plan_across_long_axis(
+            SPOON_GRASP_X, 0.013, CLOTH_Z + 0.006 + SPOON_Z + 0.013 + 0.01
+        )
 
     def _solved_object_pose(self) -> tuple[np.ndarray, float]:
         return self.body_pos("cloth") + np.array([0.0, 0.0, 0.006 + SPOON_Z + 0.002]), 0.0

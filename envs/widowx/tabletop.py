@@ -313,6 +313,17 @@ class WidowXTabletopEnv(MujocoTaskEnv):
         """The grasp and release poses for the current state (read by the expert)."""
         raise NotImplementedError
 
+    def plan_across_long_axis(
+        self, grasp_offset: float, grasp_height: float, place_z: float
+    ) -> PickPlacePlan:
+        """Plan for a long object (its x axis): grasp across it ``grasp_offset`` along the axis
+        from its origin and ``grasp_height`` above it; release with its origin over the target."""
+        yaw = self.body_yaw(self.object_body)
+        offset = grasp_offset * np.array([np.cos(yaw), np.sin(yaw), 0.0])
+        grasp = self.body_pos(self.object_body) + offset + np.array([0.0, 0.0, grasp_height])
+        place = np.r_[(self.body_pos(self.target_body) + offset)[:2], place_z]
+        return PickPlacePlan(grasp_pos=grasp, grasp_yaw=yaw, place_pos=place)
+
     def _placed(self) -> bool:
         """The object lies on/in the target (geometry test; release and rest are checked here
         in ``_evaluate``)."""
