@@ -139,3 +139,34 @@ def test_prefix_form_works_without_import():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().endswith("ok")
+
+
+def test_noisy_expert_varies_the_trajectory_and_still_solves():
+    from crossformer_bench.policies.scripted import ScriptedPolicy
+
+    env = gym.make("CrossFormer/WidowX-CarrotOnPlate-v0", image_size=32)
+    paths = []
+    for noise in (0.0, 0.2):
+        obs, info = env.reset(seed=4)
+        policy = ScriptedPolicy(env, noise=noise)
+        policy.reset(info["task"], seed=4)
+        path = []
+        while True:
+            obs, _, terminated, truncated, info = env.step(policy.act(obs)[0])
+            path.append(info["tcp_pos"])
+            if terminated or truncated:
+                break
+        assert info["is_success"], f"noise {noise}"
+        paths.append(np.asarray(path))
+    n = min(len(p) for p in paths)
+    assert not np.allclose(paths[0][:n], paths[1][:n], atol=1e-3)
+    env.close()
+
+
+def test_docstrings_state_the_spec_time_limit():
+    for env_id in BUILT:
+        cls = gym.spec(env_id).entry_point
+        module, name = cls.split(":")
+        env_cls = getattr(__import__(module, fromlist=[name]), name)
+        docs = "".join(c.__doc__ or "" for c in env_cls.__mro__)
+        assert f"{spec.ENVS[env_id].max_episode_steps} steps" in docs

@@ -3,8 +3,9 @@
 It reads the task's ``PickPlacePlan`` (grasp and release poses from the true object poses) and
 the controller's commanded TCP pose, and emits Bridge delta actions toward the next waypoint:
 above the grasp, down, close, lift, carry above the release point, down, open, retreat.
-``noise`` adds Gaussian noise (scaled to the action bounds) to the motion, for data diversity;
-the closed-loop waypoint tracking absorbs it.
+``noise`` adds Gaussian noise to each motion, its scale ``noise`` times the size of that motion,
+for data diversity: trajectories wander on the way and the noise fades as the TCP converges on a
+waypoint, so the closed-loop tracking still gets there.
 """
 
 from __future__ import annotations
@@ -68,8 +69,8 @@ class PickPlaceExpert:
         drot = (desired * ctrl.rot.inv()).as_euler("xyz")
         drot = np.clip(drot, -wx.MAX_DELTA_ROT, wx.MAX_DELTA_ROT)
         if self.noise > 0 and self.phase not in ("close", "open"):
-            dpos = dpos + self.rng.normal(0.0, self.noise * wx.MAX_DELTA_POS, 3)
-            drot = drot + self.rng.normal(0.0, self.noise * wx.MAX_DELTA_ROT, 3)
+            dpos = dpos + self.rng.normal(0.0, self.noise * np.linalg.norm(dpos), 3)
+            drot = drot + self.rng.normal(0.0, self.noise * np.linalg.norm(drot), 3)
         dpos = np.clip(dpos, -wx.MAX_DELTA_POS, wx.MAX_DELTA_POS)
         drot = np.clip(drot, -wx.MAX_DELTA_ROT, wx.MAX_DELTA_ROT)
         return np.concatenate([dpos, drot, [gripper]]).astype(np.float32)
