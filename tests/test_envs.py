@@ -170,3 +170,27 @@ def test_docstrings_state_the_spec_time_limit():
         env_cls = getattr(__import__(module, fromlist=[name]), name)
         docs = "".join(c.__doc__ or "" for c in env_cls.__mro__)
         assert f"{spec.ENVS[env_id].max_episode_steps} steps" in docs
+
+
+def test_render_mode_rgb_array_uses_render_size():
+    env = gym.make(BUILT[0], image_size=32, render_mode="rgb_array", render_size=(72, 96))
+    obs, _ = env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (72, 96, 3) and frame.dtype == np.uint8
+    assert obs["image_primary"].shape == (32, 32, 3)
+    env.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", BUILT)
+def test_paper_protocol_floors(env_id):
+    """The benchmark's requirement on the paper-protocol seeds: expert >= 95%, random <= 5%."""
+    from crossformer_bench.evaluation.protocol import get_protocol
+
+    row = spec.ENVS[env_id]
+    seeds = get_protocol("paper").seeds(row)
+    env = gym.make(env_id, image_size=32)
+    expert = np.mean([_run(env, "scripted", s)["is_success"] for s in seeds])
+    random = np.mean([_run(env, "random", s)["is_success"] for s in seeds])
+    env.close()
+    assert expert >= 0.95 and random <= 0.05, (expert, random)

@@ -104,6 +104,8 @@ class WidowXTabletopEnv(MujocoTaskEnv):
     target_body: str = ""
     object_clearance: float = 0.06  # min distance of the object's centre from other things
     target_clearance: float = 0.08
+    object_z: float = 0.02  # origin heights when resting on the counter
+    target_z: float = 0.01
 
     def __init__(
         self,
@@ -264,9 +266,6 @@ class WidowXTabletopEnv(MujocoTaskEnv):
                 self.set_body_pose(name, np.r_[pts[k], 0.04], rng.uniform(-np.pi, np.pi))
             else:
                 self.set_body_pose(name, PARK + np.array([0.0, 0.5 * i, 0.0]))
-
-    object_z: float = 0.02
-    target_z: float = 0.01
 
     def _settle(self, seconds: float = SETTLE_S) -> None:
         self.data.ctrl[self.robot.arm_act] = self.data.qpos[self.robot.arm_qpos]
