@@ -99,8 +99,8 @@ def evaluate_cmd(
         list[str] | None,
         typer.Option(
             help="'paper' (every env of the spec; the built ones run, the missing ones are "
-            "listed) or an env id (see `crossformer-bench list`). Repeat the option for several "
-            "env ids: --suite ID1 --suite ID2.",
+            "listed) or env ids (see `crossformer-bench list`): --suite ID1 ID2, "
+            "--suite ID1,ID2 or --suite ID1 --suite ID2.",
         ),
     ] = None,
     protocol: Annotated[
@@ -122,6 +122,13 @@ def evaluate_cmd(
     name: Annotated[
         str | None, typer.Option(help="Submission name in submission.csv; default the --out name.")
     ] = None,
+    env_ids: Annotated[
+        list[str] | None,
+        typer.Argument(
+            help="More env ids, as --suite takes them, so `--suite ID1 ID2 ...` works too.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """Evaluate a policy; writes episodes.jsonl, results.md, results.png and submission.csv."""
     if policy not in POLICIES:
@@ -141,7 +148,8 @@ def evaluate_cmd(
             f"policy {policy!r} takes no checkpoint", param_hint="--checkpoint"
         )
     proto = PROTOCOLS[protocol]
-    specs, missing = _resolve_suite(suite or ["paper"])
+    wanted = [v for item in (suite or []) + (env_ids or []) for v in item.split(",") if v]
+    specs, missing = _resolve_suite(wanted or ["paper"])
     try:
         plan(specs, proto, trials)
     except ValueError as e:

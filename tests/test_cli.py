@@ -105,3 +105,16 @@ def test_leaderboard_validate_command(tmp_path):
     result = _run("leaderboard", "validate", str(good), str(bad))
     assert result.exit_code == 1
     assert "bad.csv:2: trials must be exactly 12" in result.output
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("--suite", "CrossFormer/WidowX-SpoonOnCloth-v0", "CrossFormer/Nope-v0"),
+        ("--suite", "CrossFormer/WidowX-SpoonOnCloth-v0,CrossFormer/Nope-v0"),
+    ],
+)
+def test_suite_takes_several_ids_after_one_option(args):
+    result = _run("evaluate", "--policy", "random", *args)
+    assert result.exit_code != 0
+    assert "unknown env id 'CrossFormer/Nope-v0'" in result.output
