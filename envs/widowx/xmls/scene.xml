@@ -59,7 +59,7 @@
     </body>
     <body name="workspace_center" pos="0.33 0 0"/>
     <camera name="over_shoulder" mode="targetbody" target="workspace_center"
-            pos="0.0 -0.42 0.52" fovy="55"/>
+            pos="-0.1 -0.3 0.55" fovy="55"/>
     <include file="wx250s.xml"/>
     <body name="distractor_can" pos="-3 0 -0.7">
       <freejoint name="distractor_can"/>
