@@ -16,7 +16,6 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.envs.base import angle_wrap
-from crossformer_bench.envs.widowx import robot as wx
 
 if TYPE_CHECKING:
     from crossformer_bench.envs.widowx.tabletop import WidowXTabletopEnv
@@ -39,6 +38,7 @@ class PickPlaceExpert:
         if noise < 0:
             raise ValueError(f"noise must be >= 0, got {noise}")
         self.env = env
+        self.limits = env.robot.spec
         self.noise = float(noise)
         self.reset(seed=None)
 
@@ -57,22 +57,23 @@ class PickPlaceExpert:
         return min(candidates, key=lambda y: abs(angle_wrap(y - current)))
 
     def _current_yaw(self) -> float:
-        r = self.env.controller.rot * wx.TOP_DOWN.inv()
+        r = self.env.controller.rot * self.env.top_down.inv()
         return float(r.as_euler("xyz")[2])
 
     def _toward(
-        self, target: np.ndarray, yaw: float, gripper: float, speed: float = wx.MAX_DELTA_POS
+        self, target: np.ndarray, yaw: float, gripper: float, speed: float | None = None
     ) -> np.ndarray:
         ctrl = self.env.controller
-        dpos = np.clip(target - ctrl.pos, -speed, speed)
-        desired = Rotation.from_euler("z", yaw) * wx.TOP_DOWN
+        max_pos, max_rot = self.limits.max_delta_pos, self.limits.max_delta_rot
+        dpos = np.clip(target - ctrl.pos, -(speed or max_pos), speed or max_pos)
+        desired = Rotation.from_euler("z", yaw) * self.env.top_down
         drot = (desired * ctrl.rot.inv()).as_euler("xyz")
-        drot = np.clip(drot, -wx.MAX_DELTA_ROT, wx.MAX_DELTA_ROT)
+        drot = np.clip(drot, -max_rot, max_rot)
         if self.noise > 0 and self.phase not in ("close", "open"):
             dpos = dpos + self.rng.normal(0.0, self.noise * np.linalg.norm(dpos), 3)
             drot = drot + self.rng.normal(0.0, self.noise * np.linalg.norm(drot), 3)
-        dpos = np.clip(dpos, -wx.MAX_DELTA_POS, wx.MAX_DELTA_POS)
-        drot = np.clip(drot, -wx.MAX_DELTA_ROT, wx.MAX_DELTA_ROT)
+        dpos = np.clip(dpos, -max_pos, max_pos)
+        drot = np.clip(drot, -max_rot, max_rot)
         return np.concatenate([dpos, drot, [gripper]]).astype(np.float32)
 
     def _reached(self, target: np.ndarray, tol: float) -> bool:

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from crossformer_bench.envs.arm import Arm, EndEffectorController
 from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv
 from crossformer_bench.envs.widowx import robot as wx
 from crossformer_bench.spec import GOAL_IMAGE, IMAGE_PRIMARY, LANGUAGE, LANGUAGE_INSTRUCTION
@@ -68,8 +69,8 @@ class WidowXTabletopEnv(MujocoTaskEnv):
     | 3-5 | TCP rotation droll, dpitch, dyaw (base frame, extrinsic) | -0.25 | 0.25 | rad |
     | 6 | gripper opening, absolute (0 closed, 1 open) | 0 | 1 | fraction |
 
-    The commanded TCP stays in the box ``robot.WORKSPACE_LOW``..``WORKSPACE_HIGH``; joint targets
-    come from damped-least-squares IK and drive position actuators (gravity compensated).
+    The commanded TCP stays in the box ``robot.WIDOWX.workspace_low``..``workspace_high``; joint
+    targets come from damped-least-squares IK and drive position actuators (gravity compensated).
 
     ## Observation Space
     ``Dict(image_primary=Box(0, 255, (H, W, 3), uint8))``: the over-the-shoulder camera, at
@@ -124,11 +125,10 @@ class WidowXTabletopEnv(MujocoTaskEnv):
         model = self._build_spec().compile()
         n_substeps = round(1.0 / (5.0 * model.opt.timestep))
         super().__init__(model, n_substeps, image_size, render_mode, render_size)
-        self.robot = wx.WidowX(model)
-        self.controller = wx.EndEffectorController(self.robot)
-        self._home_q = self.robot.ik(
-            np.array([0.0, -0.2, 0.2, 0.0, 1.6, 0.0]), wx.HOME_POS, wx.TOP_DOWN, iters=200
-        )
+        self.robot = Arm(model, wx.WIDOWX)
+        self.controller = EndEffectorController(self.robot)
+        self.top_down = wx.TOP_DOWN
+        self._home_q = self.robot.ik(wx.HOME_Q_GUESS, wx.HOME_POS, wx.TOP_DOWN, iters=200)
         self._body_geoms = {
             b: set(np.flatnonzero(model.geom_bodyid == model.body(b).id).tolist())
             for b in (self.object_body, self.target_body, *DISTRACTORS)
@@ -177,9 +177,7 @@ class WidowXTabletopEnv(MujocoTaskEnv):
             )
 
     def _make_action_space(self) -> spaces.Box:
-        dp, dr = wx.MAX_DELTA_POS, wx.MAX_DELTA_ROT
-        low = np.array([-dp] * 3 + [-dr] * 3 + [0.0], dtype=np.float32)
-        return spaces.Box(low=low, high=-low + np.array([0] * 6 + [1.0], dtype=np.float32))
+        return wx.WIDOWX.action_space()
 
     # ----- free-body helpers -----------------------------------------------------------------
     def _free_adr(self, body: str) -> tuple[int, int]:
@@ -269,13 +267,13 @@ class WidowXTabletopEnv(MujocoTaskEnv):
 
     def _settle(self, seconds: float = SETTLE_S) -> None:
         self.data.ctrl[self.robot.arm_act] = self.data.qpos[self.robot.arm_qpos]
-        self.data.ctrl[self.robot.gripper_act] = wx.GRIPPER_OPENING_MAX
+        self.data.ctrl[self.robot.gripper_act] = wx.WIDOWX.gripper_open
         for _ in range(round(seconds / self.model.opt.timestep)):
             mujoco.mj_step(self.model, self.data)
 
     def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
         self.data.qpos[self.robot.arm_qpos] = self._home_q
-        self.data.qpos[self.robot.finger_qpos] = wx.GRIPPER_OPENING_MAX
+        self.data.qpos[self.robot.finger_qpos] = wx.WIDOWX.gripper_open
         self._layout(rng)
         mujoco.mj_forward(self.model, self.data)
         self._settle()
