@@ -9,26 +9,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-import mujoco
 import numpy as np
-from gymnasium import spaces
 
-from crossformer_bench.envs.arm import Arm, EndEffectorController
-from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv
+from crossformer_bench.envs.base import Evaluation
+from crossformer_bench.envs.tabletop import ArmTabletopEnv
 from crossformer_bench.envs.widowx import robot as wx
-from crossformer_bench.spec import GOAL_IMAGE, IMAGE_PRIMARY, LANGUAGE, LANGUAGE_INSTRUCTION
 
 XML_DIR = Path(__file__).parent / "xmls"
-PRIMARY_CAMERA = "over_shoulder"
 DISTRACTORS = ("distractor_can", "distractor_block", "distractor_sponge", "distractor_ball")
 DISTRACTOR_RADIUS = 0.035
 PARK = np.array([-3.0, 0.0, -0.7])
-TABLE_GEOM = "table"
-SETTLE_S = 0.3
-REST_LIN_VEL = 0.03  # m/s: an object moving slower than this is at rest
-REST_ANG_VEL = 0.5  # rad/s
 # Objects are laid out in this box, within REACH of the base: the WidowX reaches about 0.47 m
 # with the gripper pointing down at the carry height.
 LAYOUT_LOW = np.array([0.2, -0.2])
@@ -42,8 +33,7 @@ class PickPlacePlan:
     """Where the expert grasps and releases, in world coordinates (what a task knows of itself).
 
     ``grasp_pos``/``grasp_yaw``: TCP position and gripper yaw for the grasp (``None``: any yaw,
-    for round objects). ``place_pos``: TCP
-    position at release.
+    for round objects). ``place_pos``: TCP position at release.
     """
 
     grasp_pos: np.ndarray
@@ -57,7 +47,7 @@ class PickPlacePlan:
         return float(max(self.place_pos[2], self.grasp_pos[2] + CARRY_CLEARANCE))
 
 
-class WidowXTabletopEnv(MujocoTaskEnv):
+class WidowXTabletopEnv(ArmTabletopEnv):
     """WidowX 250 S in a Bridge-like toy kitchen (see each task's docstring for the task itself).
 
     ## Action Space
@@ -100,7 +90,11 @@ class WidowXTabletopEnv(MujocoTaskEnv):
     ``num_distractors`` ((min, max) distractors per episode).
     """
 
-    xml_file: str = ""
+    xml_dir = XML_DIR
+    arm_spec = wx.WIDOWX
+    top_down = wx.TOP_DOWN
+    home_pos = wx.HOME_POS
+    home_q_guess = wx.HOME_Q_GUESS
     object_body: str = ""
     target_body: str = ""
     object_clearance: float = 0.06  # min distance of the object's centre from other things
@@ -122,112 +116,8 @@ class WidowXTabletopEnv(MujocoTaskEnv):
                 f"got {num_distractors!r}"
             )
         self.num_distractors = (int(lo), int(hi))
-        model = self._build_spec().compile()
-        n_substeps = round(1.0 / (5.0 * model.opt.timestep))
-        super().__init__(model, n_substeps, image_size, render_mode, render_size)
-        self.robot = Arm(model, wx.WIDOWX)
-        self.controller = EndEffectorController(self.robot)
-        self.top_down = wx.TOP_DOWN
-        self._home_q = self.robot.ik(wx.HOME_Q_GUESS, wx.HOME_POS, wx.TOP_DOWN, iters=200)
-        self._body_geoms = {
-            b: set(np.flatnonzero(model.geom_bodyid == model.body(b).id).tolist())
-            for b in (self.object_body, self.target_body, *DISTRACTORS)
-        }
-        self._finger_geoms = set(
-            np.flatnonzero(np.isin(model.geom_bodyid, self.robot.finger_bodies)).tolist()
-        )
-        self._pad_geoms = [int(g) for g in self.robot.pad_geoms]
-        self._table_geom = model.geom(TABLE_GEOM).id
+        super().__init__(image_size, render_mode, render_size)
         self._grasped_ever = False
-
-    # ----- scene construction ----------------------------------------------------------------
-    def _build_spec(self) -> mujoco.MjSpec:
-        """The task's MJCF as a spec; tasks may add generated geometry here."""
-        return mujoco.MjSpec.from_file(str(XML_DIR / self.xml_file))
-
-    def camera_names(self) -> dict[str, str]:
-        return {IMAGE_PRIMARY: PRIMARY_CAMERA}
-
-    @staticmethod
-    def add_ring(
-        spec: mujoco.MjSpec,
-        body: str,
-        prefix: str,
-        radius: float,
-        half_height: float,
-        z: float,
-        rgba: tuple[float, float, float, float],
-        segments: int = 16,
-        thickness: float = 0.004,
-    ) -> None:
-        """Add a ring wall of ``segments`` boxes (a pot wall, a plate rim) to ``body``."""
-        parent = spec.body(body)
-        half_len = radius * np.tan(np.pi / segments) + thickness
-        for i in range(segments):
-            a = 2 * np.pi * i / segments
-            parent.add_geom(
-                spec.find_default("prop"),
-                name=f"{prefix}_{i}",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[thickness, half_len, half_height],
-                pos=[radius * np.cos(a), radius * np.sin(a), z],
-                quat=[np.cos(a / 2), 0.0, 0.0, np.sin(a / 2)],
-                rgba=list(rgba),
-                mass=0.01,
-            )
-
-    def _make_action_space(self) -> spaces.Box:
-        return wx.WIDOWX.action_space()
-
-    # ----- free-body helpers -----------------------------------------------------------------
-    def _free_adr(self, body: str) -> tuple[int, int]:
-        jnt = self.model.body(body).jntadr[0]
-        return int(self.model.jnt_qposadr[jnt]), int(self.model.jnt_dofadr[jnt])
-
-    def set_body_pose(self, body: str, pos: np.ndarray, yaw: float = 0.0) -> None:
-        qa, va = self._free_adr(body)
-        self.data.qpos[qa : qa + 3] = pos
-        self.data.qpos[qa + 3 : qa + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
-        self.data.qvel[va : va + 6] = 0.0
-
-    def body_pos(self, body: str) -> np.ndarray:
-        return self.data.xpos[self.model.body(body).id].copy()
-
-    def body_yaw(self, body: str) -> float:
-        m = self.data.xmat[self.model.body(body).id].reshape(3, 3)
-        return float(np.arctan2(m[1, 0], m[0, 0]))
-
-    def body_frame_offset(self, body: str, point: np.ndarray) -> np.ndarray:
-        """``point`` (world) in the body's frame."""
-        bid = self.model.body(body).id
-        return self.data.xmat[bid].reshape(3, 3).T @ (point - self.data.xpos[bid])
-
-    def at_rest(self, body: str) -> bool:
-        _, va = self._free_adr(body)
-        v = self.data.qvel[va : va + 6]
-        return bool(np.linalg.norm(v[:3]) < REST_LIN_VEL and np.linalg.norm(v[3:]) < REST_ANG_VEL)
-
-    def contacting(self, geoms_a: set[int], geoms_b: set[int]) -> bool:
-        for c in self.data.contact[: self.data.ncon]:
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if (g1 in geoms_a and g2 in geoms_b) or (g2 in geoms_a and g1 in geoms_b):
-                return True
-        return False
-
-    def touching(self, body_a: str, body_b: str) -> bool:
-        return self.contacting(self._body_geoms[body_a], self._body_geoms[body_b])
-
-    def on_table(self, body: str) -> bool:
-        return self.contacting(self._body_geoms[body], {self._table_geom})
-
-    def released(self, body: str) -> bool:
-        """No finger of the gripper touches ``body``."""
-        return not self.contacting(self._body_geoms[body], self._finger_geoms)
-
-    def grasped(self, body: str) -> bool:
-        """Both pads touch ``body`` and it is off the table."""
-        geoms = self._body_geoms[body]
-        return all(self.contacting(geoms, {p}) for p in self._pad_geoms) and not self.on_table(body)
 
     # ----- layout ----------------------------------------------------------------------------
     def _sample_positions(
@@ -265,41 +155,12 @@ class WidowXTabletopEnv(MujocoTaskEnv):
             else:
                 self.set_body_pose(name, PARK + np.array([0.0, 0.5 * i, 0.0]))
 
-    def _settle(self, seconds: float = SETTLE_S) -> None:
-        self.data.ctrl[self.robot.arm_act] = self.data.qpos[self.robot.arm_qpos]
-        self.data.ctrl[self.robot.gripper_act] = wx.WIDOWX.gripper_open
-        for _ in range(round(seconds / self.model.opt.timestep)):
-            mujoco.mj_step(self.model, self.data)
-
-    def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
-        self.data.qpos[self.robot.arm_qpos] = self._home_q
-        self.data.qpos[self.robot.finger_qpos] = wx.WIDOWX.gripper_open
-        self._layout(rng)
-        mujoco.mj_forward(self.model, self.data)
-        self._settle()
-        self.data.time = 0.0
-        self.controller.reset(self.data)
+    def _reset_task(self) -> None:
         self._grasped_ever = False
-        spec = self.task_spec
-        if spec.modality == LANGUAGE:
-            return {LANGUAGE_INSTRUCTION: spec.task}
-        if spec.modality == GOAL_IMAGE:
-            return {IMAGE_PRIMARY: self._goal_image()}
-        raise ValueError(f"unsupported task modality {spec.modality!r} for {spec.id}")
 
-    def _goal_image(self) -> np.ndarray:
-        """Render the solved scene for this episode's layout, then restore the episode's state."""
-        kind = mujoco.mjtState.mjSTATE_INTEGRATION
-        saved = np.empty(mujoco.mj_stateSize(self.model, kind))
-        mujoco.mj_getState(self.model, self.data, saved, kind)
+    def _solved_scene(self) -> None:
         pos, yaw = self._solved_object_pose()
         self.set_body_pose(self.object_body, pos, yaw)
-        mujoco.mj_forward(self.model, self.data)
-        self._settle(0.5)
-        image = self.render_camera(PRIMARY_CAMERA)
-        mujoco.mj_setState(self.model, self.data, saved, kind)
-        mujoco.mj_forward(self.model, self.data)
-        return image
 
     # ----- task hooks ------------------------------------------------------------------------
     def _solved_object_pose(self) -> tuple[np.ndarray, float]:
@@ -326,10 +187,7 @@ class WidowXTabletopEnv(MujocoTaskEnv):
         in ``_evaluate``)."""
         raise NotImplementedError
 
-    # ----- control and evaluation ------------------------------------------------------------
-    def _apply_action(self, action: np.ndarray) -> None:
-        self.controller.apply(self.data, action)
-
+    # ----- evaluation ---------------------------------------------------------------------
     def _evaluate(self) -> Evaluation:
         obj = self.object_body
         grasped = self.grasped(obj)
@@ -346,10 +204,6 @@ class WidowXTabletopEnv(MujocoTaskEnv):
                 "placed": placed,
             },
         )
-
-    def _step_info(self) -> dict[str, Any]:
-        pos, _ = self.robot.tcp_pose(self.data)
-        return {"tcp_pos": pos, "gripper_opening": self.robot.gripper_opening(self.data)}
 
     def make_expert(self, noise: float = 0.0):
         from crossformer_bench.envs.widowx.expert import PickPlaceExpert

@@ -1,0 +1,228 @@
+"""What every single-arm tabletop env shares (WidowX, Franka): the arm and its controller, scene
+queries (poses, contacts, rest), settling, the reset sequence and the task dict.
+
+A family base (``envs/widowx/tabletop.py``, ``envs/franka/tabletop.py``) names its XML folder,
+arm and poses; a task lays out its objects, says what a solved scene is and decides success.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from scipy.spatial.transform import Rotation
+
+from crossformer_bench.envs.arm import Arm, ArmSpec, EndEffectorController
+from crossformer_bench.envs.base import MujocoTaskEnv
+from crossformer_bench.spec import (
+    ENVS,
+    GOAL_IMAGE,
+    IMAGE_PRIMARY,
+    LANGUAGE,
+    LANGUAGE_INSTRUCTION,
+)
+
+REST_LIN_VEL = 0.03  # m/s: an object moving slower than this is at rest
+REST_ANG_VEL = 0.5  # rad/s
+TABLE_GEOM = "table"
+PRIMARY_CAMERA = "over_shoulder"
+
+
+class ArmTabletopEnv(MujocoTaskEnv):
+    """Base of the single-arm tabletop envs; see the family bases for spaces and rewards."""
+
+    xml_dir: Path = Path()
+    xml_file: str = ""
+    arm_spec: ArmSpec
+    top_down: Rotation
+    home_pos: np.ndarray
+    home_q_guess: np.ndarray
+    posture: np.ndarray | None = None
+    settle_s: float = 0.3
+
+    def __init__(
+        self,
+        image_size: tuple[int, int] | int = 128,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] | int | None = None,
+    ):
+        model = self._build_spec().compile()
+        control_hz = ENVS[self.env_id].control_hz
+        n_substeps = round(1.0 / (control_hz * model.opt.timestep))
+        super().__init__(model, n_substeps, image_size, render_mode, render_size)
+        self.robot = Arm(model, self.arm_spec)
+        self.controller = EndEffectorController(self.robot, posture=self.posture)
+        self._home_q = self.robot.ik(
+            self.home_q_guess, self.home_pos, self.top_down, iters=300, posture=self.posture
+        )
+        self._finger_geoms = set(
+            np.flatnonzero(np.isin(model.geom_bodyid, self.robot.finger_bodies)).tolist()
+        )
+        self._pad_geoms = [int(g) for g in self.robot.pad_geoms]
+        self._table_geom = model.geom(TABLE_GEOM).id
+        self._body_geoms: dict[str, set[int]] = {}
+
+    # ----- scene construction ----------------------------------------------------------------
+    def _build_spec(self) -> mujoco.MjSpec:
+        """The task's MJCF as a spec; tasks may add generated geometry here."""
+        return mujoco.MjSpec.from_file(str(self.xml_dir / self.xml_file))
+
+    def camera_names(self) -> dict[str, str]:
+        return {IMAGE_PRIMARY: PRIMARY_CAMERA}
+
+    def _make_action_space(self) -> spaces.Box:
+        return self.arm_spec.action_space()
+
+    @staticmethod
+    def add_ring(
+        spec: mujoco.MjSpec,
+        body: str,
+        prefix: str,
+        radius: float,
+        half_height: float,
+        z: float,
+        rgba: tuple[float, float, float, float],
+        segments: int = 16,
+        thickness: float = 0.004,
+        mass: float = 0.01,
+    ) -> None:
+        """Add a ring wall of ``segments`` boxes (a pot wall, a plate rim) around ``body``'s z
+        axis, segment 0 facing its +x."""
+        parent = spec.body(body)
+        half_len = radius * np.tan(np.pi / segments) + thickness
+        for i in range(segments):
+            a = 2 * np.pi * i / segments
+            parent.add_geom(
+                spec.find_default("prop"),
+                name=f"{prefix}_{i}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[thickness, half_len, half_height],
+                pos=[radius * np.cos(a), radius * np.sin(a), z],
+                quat=[np.cos(a / 2), 0.0, 0.0, np.sin(a / 2)],
+                rgba=list(rgba),
+                mass=mass,
+            )
+
+    # ----- scene queries ---------------------------------------------------------------------
+    def _free_adr(self, body: str) -> tuple[int, int]:
+        jnt = self.model.body(body).jntadr[0]
+        return int(self.model.jnt_qposadr[jnt]), int(self.model.jnt_dofadr[jnt])
+
+    def set_body_pose(
+        self, body: str, pos: np.ndarray, yaw: float = 0.0, rot: Rotation | None = None
+    ) -> None:
+        """Place a free body at ``pos`` with orientation ``rot`` (default: ``yaw`` about z)."""
+        qa, va = self._free_adr(body)
+        rot = rot if rot is not None else Rotation.from_euler("z", yaw)
+        x, y, z, w = rot.as_quat()
+        self.data.qpos[qa : qa + 3] = pos
+        self.data.qpos[qa + 3 : qa + 7] = [w, x, y, z]
+        self.data.qvel[va : va + 6] = 0.0
+
+    def body_pos(self, body: str) -> np.ndarray:
+        return self.data.xpos[self.model.body(body).id].copy()
+
+    def body_rot(self, body: str) -> Rotation:
+        return Rotation.from_matrix(self.data.xmat[self.model.body(body).id].reshape(3, 3))
+
+    def body_yaw(self, body: str) -> float:
+        m = self.data.xmat[self.model.body(body).id].reshape(3, 3)
+        return float(np.arctan2(m[1, 0], m[0, 0]))
+
+    def body_frame_offset(self, body: str, point: np.ndarray) -> np.ndarray:
+        """``point`` (world) in the body's frame."""
+        bid = self.model.body(body).id
+        return self.data.xmat[bid].reshape(3, 3).T @ (point - self.data.xpos[bid])
+
+    def at_rest(self, body: str) -> bool:
+        _, va = self._free_adr(body)
+        v = self.data.qvel[va : va + 6]
+        return bool(np.linalg.norm(v[:3]) < REST_LIN_VEL and np.linalg.norm(v[3:]) < REST_ANG_VEL)
+
+    def geoms_of(self, body: str) -> set[int]:
+        if body not in self._body_geoms:
+            bid = self.model.body(body).id
+            self._body_geoms[body] = set(np.flatnonzero(self.model.geom_bodyid == bid).tolist())
+        return self._body_geoms[body]
+
+    def contacting(self, geoms_a: set[int], geoms_b: set[int]) -> bool:
+        for c in self.data.contact[: self.data.ncon]:
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if (g1 in geoms_a and g2 in geoms_b) or (g2 in geoms_a and g1 in geoms_b):
+                return True
+        return False
+
+    def touching(self, body_a: str, body_b: str) -> bool:
+        return self.contacting(self.geoms_of(body_a), self.geoms_of(body_b))
+
+    def on_table(self, body: str) -> bool:
+        return self.contacting(self.geoms_of(body), {self._table_geom})
+
+    def released(self, body: str) -> bool:
+        """No finger of the gripper touches ``body``."""
+        return not self.contacting(self.geoms_of(body), self._finger_geoms)
+
+    def grasped(self, body: str) -> bool:
+        """Both pads touch ``body`` and it is off the table."""
+        geoms = self.geoms_of(body)
+        return all(self.contacting(geoms, {p}) for p in self._pad_geoms) and not self.on_table(body)
+
+    # ----- reset -----------------------------------------------------------------------------
+    def _settle(self, seconds: float | None = None) -> None:
+        """Step physics with the arm holding still and the gripper open."""
+        self.data.ctrl[self.robot.arm_act] = self.data.qpos[self.robot.arm_qpos]
+        self.data.ctrl[self.robot.gripper_act] = self.arm_spec.gripper_open
+        n = round((self.settle_s if seconds is None else seconds) / self.model.opt.timestep)
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+
+    def _layout(self, rng: np.random.Generator) -> None:
+        """Place the task's objects from ``rng``."""
+        raise NotImplementedError
+
+    def _solved_scene(self) -> None:
+        """Put the scene in its solved state (for the goal image)."""
+        raise NotImplementedError
+
+    def _reset_task(self) -> None:
+        """Reset per-episode task bookkeeping; nothing by default."""
+
+    def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
+        self.data.qpos[self.robot.arm_qpos] = self._home_q
+        self.data.qpos[self.robot.finger_qpos] = self.arm_spec.gripper_open
+        self._layout(rng)
+        mujoco.mj_forward(self.model, self.data)
+        self._settle()
+        self.data.time = 0.0
+        self.controller.reset(self.data)
+        self._reset_task()
+        spec = self.task_spec
+        if spec.modality == LANGUAGE:
+            return {LANGUAGE_INSTRUCTION: spec.task}
+        if spec.modality == GOAL_IMAGE:
+            return {IMAGE_PRIMARY: self._goal_image()}
+        raise ValueError(f"unsupported task modality {spec.modality!r} for {spec.id}")
+
+    def _goal_image(self) -> np.ndarray:
+        """Render the solved scene for this episode's layout, then restore the episode's state."""
+        kind = mujoco.mjtState.mjSTATE_INTEGRATION
+        saved = np.empty(mujoco.mj_stateSize(self.model, kind))
+        mujoco.mj_getState(self.model, self.data, saved, kind)
+        self._solved_scene()
+        mujoco.mj_forward(self.model, self.data)
+        self._settle(0.5)
+        image = self.render_camera(PRIMARY_CAMERA)
+        mujoco.mj_setState(self.model, self.data, saved, kind)
+        mujoco.mj_forward(self.model, self.data)
+        return image
+
+    # ----- control ---------------------------------------------------------------------------
+    def _apply_action(self, action: np.ndarray) -> None:
+        self.controller.apply(self.data, action)
+
+    def _step_info(self) -> dict[str, Any]:
+        pos, _ = self.robot.tcp_pose(self.data)
+        return {"tcp_pos": pos, "gripper_opening": self.robot.gripper_opening(self.data)}
