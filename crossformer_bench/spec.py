@@ -125,6 +125,7 @@ class EnvSpec:
 
 
 _WIDOWX = "crossformer_bench.envs.widowx"
+_FRANKA = "crossformer_bench.envs.franka"
 
 # ``paper_score`` is CrossFormer's score in the paper's detailed results table, for reference.
 ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
@@ -193,6 +194,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 12,
                 SUCCESS,
                 300,
+                f"{_FRANKA}.flip_pot:FrankaFlipPotEnv",
                 paper_score=0.83,
             ),
             EnvSpec(

@@ -45,7 +45,8 @@ class Arm:
 
     ``ik`` runs damped least squares on a private ``MjData`` (kinematics only), from the given
     joint angles, so it never disturbs the simulation. For a redundant arm, ``posture`` pulls the
-    null space toward a preferred configuration so the elbow does not drift over an episode.
+    null space toward a preferred configuration so the elbow does not drift over an episode (NaN
+    entries leave those joints free).
     """
 
     def __init__(self, model: mujoco.MjModel, spec: ArmSpec):
@@ -60,6 +61,8 @@ class Arm:
         self.tcp = model.site(spec.tcp_site).id
         self.lower = model.jnt_range[joint_ids, 0].copy()
         self.upper = model.jnt_range[joint_ids, 1].copy()
+        self._mid = (self.upper + self.lower) / 2
+        self._half = (self.upper - self.lower) / 2
         self.pad_geoms = np.array([model.geom(g).id for g in spec.pad_geoms])
         self.finger_bodies = np.array([model.body(b).id for b in spec.finger_bodies])
         finger_joint = model.joint(spec.finger_joints[0]).id
@@ -108,8 +111,14 @@ class Arm:
             e = np.concatenate([err_p, rot_weight * err_r])
             J_pinv = J.T @ np.linalg.inv(J @ J.T + damping * np.eye(6))
             dq = J_pinv @ e
-            if posture is not None and n > 6:
-                dq += (np.eye(n) - J_pinv @ J) @ (posture_gain * (posture - q))
+            if n > 6:
+                # Null space (redundant arms): toward the posture where one is given, and away
+                # from any joint in the outer fifth of its range.
+                x = (q - self._mid) / self._half
+                pull = -np.where(np.abs(x) > 0.8, x - np.sign(x) * 0.8, 0.0) * self._half
+                if posture is not None:
+                    pull = pull + np.where(np.isnan(posture), 0.0, posture - q)
+                dq += (np.eye(n) - J_pinv @ J) @ (posture_gain * pull)
             q = np.clip(q + dq, self.lower, self.upper)
         return q
 

@@ -32,8 +32,11 @@ FRANKA = ArmSpec(
 # The hand's approach axis (its z) pointing down, fingers along world y.
 TOP_DOWN = Rotation.from_euler("x", np.pi)
 HOME_POS = np.array([0.45, 0.0, 0.35])
-# Franka's usual "ready" posture; also the IK null-space target that keeps the elbow up.
+# Franka's usual "ready" posture (the home pose's IK seed).
 READY_Q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+# IK null-space target: the waist, upper-arm roll and forearm roll stay centred (no flipped
+# wrist); the pitch joints and the hand roll are free to reach low and turn the hand horizontal.
+POSTURE = np.array([0.0, np.nan, 0.0, np.nan, 0.0, np.nan, np.nan])
 
 
 def resolve_meshes(spec: mujoco.MjSpec) -> None:

@@ -1,0 +1,141 @@
+"""Scripted experts for the Franka tasks: end-effector waypoints from privileged sim state."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+HALF_TURN = Rotation.from_euler("z", np.pi)
+
+if TYPE_CHECKING:
+    from crossformer_bench.envs.franka.flip_pot import FrankaFlipPotEnv
+
+
+class WaypointExpert:
+    """Shared mechanics: a phase machine whose phases move toward a pose, with optional noise
+    proportional to each motion (it fades as the TCP converges)."""
+
+    def __init__(self, env, noise: float = 0.0):
+        if noise < 0:
+            raise ValueError(f"noise must be >= 0, got {noise}")
+        self.env = env
+        self.noise = float(noise)
+        self.reset(seed=None)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.phase = self.PHASES[0]
+        self.counter = 0
+
+    def move(self, pos, rot, gripper, speed=1.0, noisy=True) -> np.ndarray:
+        a = self.env.pose_action(pos, rot, gripper, speed)
+        if self.noise > 0 and noisy:
+            for sl in (slice(0, 3), slice(3, 6)):
+                a[sl] += self.rng.normal(0.0, self.noise * np.linalg.norm(a[sl]), 3)
+        space = self.env.action_space
+        return np.clip(a, space.low, space.high).astype(np.float32)
+
+
+class FlipPotExpert(WaypointExpert):
+    """Flip a lying pot: enter its opening horizontally, pinch the top wall near the rim, then
+    swing the pot up about the bottom edge of its base, the gripper turning with it, and let go.
+
+    The arc keeps the grasp point's distance to the pivot, so the pot rotates instead of sliding;
+    at the end the gripper points straight down and lifts off the rim.
+    """
+
+    PHASES = ("orient", "pregrasp", "enter", "close", "flip", "open", "retreat", "hold")
+    GRASP_DEPTH = 0.088  # grasp point along the pot's axis from its base (the rim is at 0.1)
+    ARC_STEP = 0.07  # rad of pot rotation per control step
+
+    def __init__(self, env: FrankaFlipPotEnv, noise: float = 0.0):
+        super().__init__(env, noise)
+
+    def reset(self, seed: int | None = None) -> None:
+        super().reset(seed)
+        self.theta = 0.0
+        self.plan = None
+        self.flip_variant: bool | None = None
+
+    def _plan(self):
+        from crossformer_bench.envs.franka.flip_pot import LYING_Z, POT_APOTHEM
+
+        env = self.env
+        r = env.body_rot("pot").as_matrix()
+        p0 = env.body_pos("pot")
+        u, v = r[:, 2], r[:, 1]  # pot axis (toward the opening), horizontal side direction
+        up = np.array([0.0, 0.0, 1.0])
+        # Pinch the top wall near the rim: approach along -u (into the opening), fingers vertical,
+        # one inside the pot under the wall and one above it.
+        grasp = p0 + self.GRASP_DEPTH * u + POT_APOTHEM * up
+        pivot = p0 - LYING_Z * up
+        z_axis, y_axis = -u, up
+        grasp_rot = Rotation.from_matrix(
+            np.column_stack([np.cross(y_axis, z_axis), y_axis, z_axis])
+        )
+        # The gripper is symmetric under a half turn about its approach axis. Which of the two
+        # grasps the Panda reaches without winding its wrist into a limit depends on which side
+        # the opening is turned to (measured over 80 layouts; the layout avoids +-10 degrees).
+        if self.flip_variant is None:
+            self.flip_variant = bool(np.arctan2(u[1], u[0]) < 0)
+        if self.flip_variant:
+            grasp_rot = grasp_rot * HALF_TURN
+        return {
+            "grasp": grasp,
+            "rot": grasp_rot,
+            "pivot": pivot,
+            "v": v,
+            "u": u,
+        }
+
+    def _arc_pose(self, theta: float):
+        p = self.plan
+        turn = Rotation.from_rotvec(-theta * p["v"])
+        return p["pivot"] + turn.apply(p["grasp"] - p["pivot"]), turn * p["rot"]
+
+    def act(self, observation=None) -> np.ndarray:
+        env = self.env
+        if self.phase in ("orient", "pregrasp", "enter"):
+            self.plan = self._plan()
+        p = self.plan
+        if self.phase == "orient":
+            # Turn the hand horizontal high above the pot first: turning it while moving down
+            # sweeps the wrist through the desk.
+            target = p["grasp"] + 0.08 * p["u"] + np.array([0.0, 0.0, 0.1])
+            if env.pose_reached(target, p["rot"], 0.02, 0.05):
+                self.phase = "pregrasp"
+            return self.move(target, p["rot"], 1.0)
+        if self.phase == "pregrasp":
+            target = p["grasp"] + 0.08 * p["u"]
+            if env.pose_reached(target, p["rot"], 0.01, 0.05):
+                self.phase = "enter"
+            return self.move(target, p["rot"], 1.0)
+        if self.phase == "enter":
+            if env.pose_reached(p["grasp"], p["rot"], 0.004, 0.03):
+                self.phase, self.counter = "close", 0
+            return self.move(p["grasp"], p["rot"], 1.0, speed=0.6)
+        if self.phase == "close":
+            self.counter += 1
+            if self.counter >= 6:
+                self.phase = "flip"
+            return self.move(p["grasp"], p["rot"], 0.0, noisy=False)
+        if self.phase == "flip":
+            pos, rot = self._arc_pose(self.theta)
+            if self.theta >= np.pi / 2 and env.pose_reached(pos, rot, 0.006, 0.04):
+                self.phase, self.counter = "open", 0
+            elif env.pose_reached(pos, rot, 0.01, 0.08):
+                self.theta = min(np.pi / 2, self.theta + self.ARC_STEP)
+                pos, rot = self._arc_pose(self.theta)
+            return self.move(pos, rot, 0.0)
+        pos, rot = self._arc_pose(np.pi / 2)
+        if self.phase == "open":
+            self.counter += 1
+            if self.counter >= 5:
+                self.phase = "retreat"
+            return self.move(pos, rot, 1.0, noisy=False)
+        up = pos + np.array([0.0, 0.0, 0.12])
+        if self.phase == "retreat" and env.pose_reached(up, rot, 0.01, 0.05):
+            self.phase = "hold"
+        return self.move(up, rot, 1.0)
