@@ -112,7 +112,8 @@ def _run(env, policy_name: str, seed: int) -> dict:
 def test_expert_solves_a_few_seeds(env):
     for seed in (0, 1, 2):
         info = _run(env, "scripted", seed)
-        assert info["is_success"] and info["score"] == 1.0 and info["partial_success"]
+        assert info["is_success"] and info["score"] == 1.0
+        assert info["partial_success"] is True  # a plain bool: episode records are JSON
 
 
 def test_random_policy_fails(env):

@@ -238,6 +238,7 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
     while not (terminated or truncated):
         obs, _, terminated, truncated, info = env.step(executor(obs))
         steps += 1
+    partial = info.get("partial_success")
     return {
         "env_id": spec.id,
         "seed": job.seed,
@@ -247,7 +248,7 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         "wall_s": round(time.perf_counter() - start, 4),
         "policy": cfg.policy,
         "protocol": cfg.protocol,
-        "partial_success": info.get("partial_success"),
+        "partial_success": None if partial is None else bool(partial),
         "diverged": info.get("diverged"),
         "clipped_steps": executor.clipped,
     }

@@ -82,7 +82,7 @@ class FrankaFlipPotEnv(FrankaTabletopEnv):
 
     def _evaluate(self) -> Evaluation:
         up = float(self.pot_axis()[2])
-        self._tipped_ever |= up > TIPPED_COS
+        self._tipped_ever |= bool(up > TIPPED_COS)
         success = up > UPRIGHT_COS and self.at_rest("pot") and self.released("pot")
         return Evaluation(
             success=success,
