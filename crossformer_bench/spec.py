@@ -183,7 +183,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 LANGUAGE,
                 27,
                 SUCCESS,
-                300,
+                450,
+                f"{_FRANKA}.sweep_pinecones:FrankaSweepPineconesEnv",
                 paper_score=0.41,
             ),
             EnvSpec(

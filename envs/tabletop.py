@@ -122,6 +122,12 @@ class ArmTabletopEnv(MujocoTaskEnv):
         self.data.qpos[qa + 3 : qa + 7] = [w, x, y, z]
         self.data.qvel[va : va + 6] = 0.0
 
+    def set_mocap_pose(self, body: str, pos: np.ndarray, yaw: float = 0.0) -> None:
+        """Place a mocap (held in place) body at ``pos`` with ``yaw`` about z."""
+        mocap = self.model.body(body).mocapid[0]
+        self.data.mocap_pos[mocap] = pos
+        self.data.mocap_quat[mocap] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+
     def body_pos(self, body: str) -> np.ndarray:
         return self.data.xpos[self.model.body(body).id].copy()
 

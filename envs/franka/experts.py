@@ -139,3 +139,89 @@ class FlipPotExpert(WaypointExpert):
         if self.phase == "retreat" and env.pose_reached(up, rot, 0.01, 0.05):
             self.phase = "hold"
         return self.move(up, rot, 1.0)
+
+
+class SweepExpert(WaypointExpert):
+    """Sweep with the sponge: pick it up across its short side, turn it broadside to the sweep,
+    and push it along the desk (4 mm above it) from behind the pinecones into the dustpan, three
+    passes side by side so stragglers at the cluster's edges are caught."""
+
+    PHASES = ("above", "descend", "close", "lift", "start_high", "start_low", "sweep", "up", "hold")
+    PASS_OFFSETS = (0.0, -0.03, 0.03)  # along x, across the sweep direction
+    GRASP_DZ = 0.0  # TCP at the sponge's centre when grasping (pads low, so it cannot tip)
+    SWEEP_Z = 0.0185  # TCP height while sweeping: the sponge's underside 2.5 mm above the desk
+    HIGH = 0.1
+
+    def reset(self, seed: int | None = None) -> None:
+        super().reset(seed)
+        self.pass_index = 0
+
+    def _pose(self, pos, yaw):
+        from scipy.spatial.transform import Rotation as R
+
+        return pos, R.from_euler("z", yaw) * self.env.top_down
+
+    def act(self, observation=None) -> np.ndarray:
+        from crossformer_bench.envs.franka.sweep_pinecones import PINECONES
+
+        env = self.env
+        side = env.side
+        sponge = env.body_pos("sponge")
+        if self.phase in ("above", "descend"):
+            self.grasp_yaw = env.body_yaw("sponge")
+        grasp = sponge + np.array([0.0, 0.0, self.GRASP_DZ])
+        if self.phase == "above":
+            pos, rot = self._pose(grasp + np.array([0.0, 0.0, 0.08]), self.grasp_yaw)
+            if env.pose_reached(pos, rot, 0.008, 0.05):
+                self.phase = "descend"
+            return self.move(pos, rot, 1.0)
+        if self.phase == "descend":
+            pos, rot = self._pose(grasp, self.grasp_yaw)
+            if env.pose_reached(pos, rot, 0.004, 0.04):
+                self.phase, self.counter = "close", 0
+            return self.move(pos, rot, 1.0, speed=0.6)
+        if self.phase == "close":
+            self.counter += 1
+            if self.counter >= 6:
+                self.phase, self.lift_from = "lift", env.controller.pos.copy()
+            return self.move(env.controller.pos, env.controller.rot, 0.0, noisy=False)
+        if self.phase == "lift":
+            pos, rot = self._pose(np.r_[self.lift_from[:2], self.HIGH], self.grasp_yaw)
+            if env.pose_reached(pos, rot, 0.01, 0.05):
+                self.phase = "start_high"
+                cones = np.array([env.body_pos(p)[:2] for p in PINECONES])
+                self.cluster = cones.mean(axis=0)
+                self.pan = env.body_pos("dustpan")[:2]
+            return self.move(pos, rot, 0.0)
+        # Broadside: the sponge's long side (its x) across the sweep (along y), so the hand turns
+        # to yaw 0; the sponge's yaw in the hand stays what it was at the grasp.
+        x = self.cluster[0] + self.PASS_OFFSETS[self.pass_index]
+        start = np.array([x, self.cluster[1] - side * 0.1])
+        end = np.array([x, self.pan[1] - side * 0.03])
+        _, rot = self._pose(np.zeros(3), 0.0)
+        if self.phase == "start_high":
+            pos = np.r_[start, self.HIGH]
+            if env.pose_reached(pos, rot, 0.01, 0.05):
+                self.phase = "start_low"
+            return self.move(pos, rot, 0.0)
+        if self.phase == "start_low":
+            pos = np.r_[start, self.SWEEP_Z]
+            if env.pose_reached(pos, rot, 0.004, 0.04):
+                self.phase, self.counter = "sweep", 0
+            return self.move(pos, rot, 0.0, speed=0.6)
+        if self.phase == "sweep":
+            pos = np.r_[end, self.SWEEP_Z]
+            self.counter += 1
+            # Done when there, or when pinecones piled against the back wall stop the sponge.
+            stalled = self.counter > 10 and np.linalg.norm(pos - env.controller.pos) < 1e-3
+            if env.pose_reached(pos, rot, 0.006, 0.05) or stalled:
+                self.phase = "up"
+            return self.move(pos, rot, 0.0, speed=0.35, noisy=False)
+        pos = np.r_[end, self.HIGH]
+        if self.phase == "up" and env.pose_reached(pos, rot, 0.01, 0.05):
+            if self.pass_index + 1 < len(self.PASS_OFFSETS):
+                self.pass_index += 1
+                self.phase = "start_high"
+            else:
+                self.phase = "hold"
+        return self.move(pos, rot, 0.0)

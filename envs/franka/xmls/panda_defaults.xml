@@ -38,8 +38,8 @@
     <position name="panda_act5" joint="panda_joint5" ctrlrange="-2.9671 2.9671" kp="200" kv="15" forcerange="-12 12"/>
     <position name="panda_act6" joint="panda_joint6" ctrlrange="-0.0175 3.7525" kp="200" kv="15" forcerange="-12 12"/>
     <position name="panda_act7" joint="panda_joint7" ctrlrange="-2.9671 2.9671" kp="100" kv="8" forcerange="-12 12"/>
-    <position name="panda_gripper" joint="panda_finger_joint1" ctrlrange="0 0.04" kp="600"
-              forcerange="-20 20"/>
+    <position name="panda_gripper" joint="panda_finger_joint1" ctrlrange="0 0.04" kp="2000"
+              forcerange="-70 70"/>
   </actuator>
   <contact>
     <exclude body1="panda_leftfinger" body2="panda_rightfinger"/>
