@@ -136,6 +136,16 @@ class MujocoTaskEnv(gym.Env):
         """Per-step diagnostics added to ``info``; none by default."""
         return {}
 
+    def success_evaluation(self, success: bool, **metrics: Any) -> Evaluation:
+        """The evaluation of a ``success``-metric task: a sparse ``reward_success`` on the
+        solving step and a score of 1.0 once the episode has been solved."""
+        return Evaluation(
+            success=bool(success),
+            score=float(success or self._success_ever),
+            reward_terms={"success": float(success)},
+            metrics=metrics,
+        )
+
     # ----- plumbing --------------------------------------------------------------------------
     def render_camera(self, camera: str, size: tuple[int, int] | None = None) -> np.ndarray:
         """Render MJCF camera ``camera`` at ``size`` (h, w) as a uint8 HxWx3 array."""

@@ -195,3 +195,16 @@ def test_paper_protocol_floors(env_id):
     random = np.mean([_run(env, "random", s)["is_success"] for s in seeds])
     env.close()
     assert expert >= 0.95 and random <= 0.05, (expert, random)
+
+
+def test_docstring_action_tables_match_the_action_space():
+    """The Gymnasium-style action tables are written by hand: check their bounds."""
+    for env_id in BUILT:
+        if spec.ENVS[env_id].head != "single_arm":
+            continue
+        env = gym.make(env_id, image_size=16)
+        docs = "".join(c.__doc__ or "" for c in type(env.unwrapped).__mro__)
+        low, high = env.action_space.low, env.action_space.high
+        for i, (lo, hi) in ((0, (low[0], high[0])), (3, (low[3], high[3]))):
+            assert f"| {lo:g} | {hi:g} |" in docs, (env_id, i)
+        env.close()

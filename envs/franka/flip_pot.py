@@ -84,12 +84,7 @@ class FrankaFlipPotEnv(FrankaTabletopEnv):
         up = float(self.pot_axis()[2])
         self._tipped_ever |= bool(up > TIPPED_COS)
         success = up > UPRIGHT_COS and self.at_rest("pot") and self.released("pot")
-        return Evaluation(
-            success=success,
-            score=float(success or self._success_ever),
-            reward_terms={"success": float(success)},
-            metrics={"pot_up_cos": up, "partial_success": self._tipped_ever},
-        )
+        return self.success_evaluation(success, pot_up_cos=up, partial_success=self._tipped_ever)
 
     def make_expert(self, noise: float = 0.0):
         from crossformer_bench.envs.franka.experts import FlipPotExpert

@@ -83,11 +83,8 @@ class FrankaSweepPineconesEnv(FrankaTabletopEnv):
         self._lifted_ever |= bool(self.grasped("sponge"))
         n = self.pinecones_in_pan()
         success = n >= REQUIRED_IN_PAN and all(self.at_rest(p) for p in PINECONES)
-        return Evaluation(
-            success=success,
-            score=float(success or self._success_ever),
-            reward_terms={"success": float(success)},
-            metrics={"pinecones_in_pan": n, "partial_success": self._lifted_ever},
+        return self.success_evaluation(
+            success, pinecones_in_pan=n, partial_success=self._lifted_ever
         )
 
     def make_expert(self, noise: float = 0.0):

@@ -194,15 +194,8 @@ class WidowXTabletopEnv(ArmTabletopEnv):
         self._grasped_ever |= grasped
         placed = self._placed()
         success = placed and self.released(obj) and self.at_rest(obj)
-        return Evaluation(
-            success=success,
-            score=float(success or self._success_ever),
-            reward_terms={"success": float(success)},
-            metrics={
-                "grasped": grasped,
-                "partial_success": self._grasped_ever,
-                "placed": placed,
-            },
+        return self.success_evaluation(
+            success, grasped=grasped, partial_success=self._grasped_ever, placed=placed
         )
 
     def make_expert(self, noise: float = 0.0):
