@@ -126,6 +126,7 @@ class EnvSpec:
 
 _WIDOWX = "crossformer_bench.envs.widowx"
 _FRANKA = "crossformer_bench.envs.franka"
+_ALOHA = "crossformer_bench.envs.aloha"
 
 # ``paper_score`` is CrossFormer's score in the paper's detailed results table, for reference.
 ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
@@ -206,6 +207,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 10,
                 SUCCESS,
                 400,
+                f"{_ALOHA}.uncap:AlohaUncapEnv",
                 paper_score=0.80,
             ),
             EnvSpec(

@@ -69,7 +69,8 @@ def test_same_seed_same_episode_across_processes(env_id):
 def test_seeds_randomise_the_scene(env):
     a, _ = env.reset(seed=1)
     b, _ = env.reset(seed=2)
-    assert not np.array_equal(a["image_primary"], b["image_primary"])
+    key = next(k for k in a if k.startswith("image_"))
+    assert not np.array_equal(a[key], b[key])
 
 
 @pytest.mark.parametrize(
@@ -151,7 +152,7 @@ def _tcp_path(env, noise: float, seed: int) -> tuple[np.ndarray, bool]:
     path = []
     while True:
         obs, _, terminated, truncated, info = env.step(policy.act(obs)[0])
-        path.append(info["tcp_pos"])
+        path.append(np.concatenate([v for k, v in sorted(info.items()) if k.endswith("tcp_pos")]))
         if terminated or truncated:
             return np.asarray(path), bool(info["is_success"])
 
