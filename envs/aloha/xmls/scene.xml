@@ -32,7 +32,7 @@
       <geom name="table" class="prop" type="box" pos="0 0 -0.025" size="0.6 0.4 0.025"
             material="table"/>
     </body>
-    <camera name="cam_high" pos="0 -0.32 0.7" xyaxes="1 0 0 0 0.88 0.47" fovy="58"/>
+    <camera name="cam_high" pos="0 -0.22 0.5" xyaxes="1 0 0 0 0.88 0.47" fovy="60"/>
     <frame name="left_mount" pos="-0.469 0 0"/>
     <frame name="right_mount" pos="0.469 0 0" euler="0 0 3.14159265359"/>
   </worldbody>

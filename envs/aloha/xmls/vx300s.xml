@@ -47,7 +47,7 @@
                   <joint name="wrist_rotate" axis="1 0 0" range="-3.14158 3.14158"/>
                   <geom type="box" pos="0.035 0 0" size="0.03 0.05 0.02"/>
                   <site name="tcp" pos="0.1 0 0" size="0.004" rgba="1 0 0 0" group="4"/>
-                  <camera name="wrist_cam" pos="0.0 0 0.06" xyaxes="0 -1 0 0.6 0 0.8" fovy="75"/>
+                  <camera name="wrist_cam" pos="0.07 0 0.045" xyaxes="0 -1 0 0.643 0 0.766" fovy="75"/>
                   <!-- Finger travel: the real fingers slide 0.021-0.057 m from the centre; here
                        the joints read one pad's opening, 0 (closed) to 0.036 m. -->
                   <body name="left_finger_link" pos="0.07 0 0" gravcomp="1">
