@@ -209,3 +209,15 @@ def test_docstring_action_tables_match_the_action_space():
         for i, (lo, hi) in ((0, (low[0], high[0])), (3, (low[3], high[3]))):
             assert f"| {lo:g} | {hi:g} |" in docs, (env_id, i)
         env.close()
+
+
+@pytest.mark.parametrize("env_id", BUILT)
+@pytest.mark.parametrize("policy_name", ["scripted", "random"])
+def test_policy_built_before_the_first_reset(env_id, policy_name):
+    """The runner builds the policy right after ``gym.make``, before any reset."""
+    env = gym.make(env_id, image_size=16)
+    policy = make_policy(policy_name, env)
+    obs, info = env.reset(seed=0)
+    policy.reset(info["task"], seed=0)
+    env.step(policy.act(obs)[0].astype(np.float32))
+    env.close()

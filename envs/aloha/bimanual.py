@@ -102,8 +102,11 @@ class AlohaBimanualEnv(SceneQueries, MujocoTaskEnv):
         }
 
     def _extra_observation_spaces(self) -> dict[str, spaces.Space]:
+        # Readings may pass the limits a little (MuJoCo's joint limits are soft): 0.1 rad for the
+        # joints and 15% of the travel for the grippers.
         low, high = self._joint_bounds()
-        return {PROPRIO_BIMANUAL: spaces.Box(low - 0.05, high + 0.05, dtype=np.float32)}
+        margin = np.tile([0.1] * 6 + [0.15], 2).astype(np.float32)
+        return {PROPRIO_BIMANUAL: spaces.Box(low - margin, high + margin, dtype=np.float32)}
 
     def _joint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         low, high = [], []

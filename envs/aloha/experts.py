@@ -45,8 +45,8 @@ class UncapExpert:
         self.rng = np.random.default_rng(seed)
         self.phase = "above"
         self.counter = 0
-        self.cmd = {s: self.env.arms[s].tcp_pose(self.env.data)[0] for s in SIDES}
-        self.q = {s: self.env.data.qpos[self.env.arms[s].arm_qpos].copy() for s in SIDES}
+        self.cmd: dict[str, np.ndarray] = {}  # read from the arms at the first act
+        self.q: dict[str, np.ndarray] = {}
 
     def _targets(self) -> dict[str, np.ndarray]:
         env = self.env
@@ -69,6 +69,10 @@ class UncapExpert:
 
     def act(self, observation=None) -> np.ndarray:
         env = self.env
+        if not self.cmd:
+            for s in SIDES:
+                self.cmd[s] = env.data.site_xpos[env.arms[s].tcp].copy()
+                self.q[s] = env.data.qpos[env.arms[s].arm_qpos].copy()
         targets, yaw = self._targets()
         speed = SLOW if self.phase in ("descend", "pull") else SPEED
         reached = True

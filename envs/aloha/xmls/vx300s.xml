@@ -52,13 +52,13 @@
                        the joints read one pad's opening, 0 (closed) to 0.036 m. -->
                   <body name="left_finger_link" pos="0.07 0 0" gravcomp="1">
                     <inertial pos="0.015 0 0" mass="0.03" diaginertia="0.00001 0.00001 0.00001"/>
-                    <joint name="left_finger" type="slide" axis="0 1 0" range="0 0.036"
+                    <joint name="left_finger" type="slide" axis="0 1 0" range="0 0.036" solreflimit="0.004 1"
                            armature="0.01" damping="2"/>
                     <geom name="left_pad" class="vx_pad" pos="0.02 0.005 0" size="0.015 0.005 0.012"/>
                   </body>
                   <body name="right_finger_link" pos="0.07 0 0" gravcomp="1">
                     <inertial pos="0.015 0 0" mass="0.03" diaginertia="0.00001 0.00001 0.00001"/>
-                    <joint name="right_finger" type="slide" axis="0 -1 0" range="0 0.036"
+                    <joint name="right_finger" type="slide" axis="0 -1 0" range="0 0.036" solreflimit="0.004 1"
                            armature="0.01" damping="2"/>
                     <geom name="right_pad" class="vx_pad" pos="0.02 -0.005 0" size="0.015 0.005 0.012"/>
                   </body>
@@ -80,7 +80,7 @@
     <position name="forearm_roll" joint="forearm_roll" ctrlrange="-3.14158 3.14158" kp="60" kv="5" forcerange="-10 10"/>
     <position name="wrist_angle" joint="wrist_angle" ctrlrange="-1.8675 2.23402" kp="60" kv="5" forcerange="-10 10"/>
     <position name="wrist_rotate" joint="wrist_rotate" ctrlrange="-3.14158 3.14158" kp="30" kv="3" forcerange="-5 5"/>
-    <position name="gripper" joint="left_finger" ctrlrange="0 0.036" kp="600" forcerange="-15 15"/>
+    <position name="gripper" joint="left_finger" ctrlrange="0 0.036" kp="400" forcerange="-8 8"/>
   </actuator>
   <contact>
     <exclude body1="left_finger_link" body2="right_finger_link"/>
