@@ -3,11 +3,12 @@
     python bench/env_speed.py [--steps 60] [--size 128] [ENV_ID ...]
 
 For each env: raw ``mujoco.mj_step`` steps/s on the env's own model, the env's physics steps/s
-inside ``env.step`` (control steps/s x substeps, IK, action checks and one render included), raw
-``mujoco.Renderer`` fps at the observation size against the env's own camera render, and two
-ratios: env control steps/s over the raw cost of one control step (``n_substeps`` raw mj_steps plus
-one raw render), and env render fps over raw render fps. Ratios close to 1 mean the env's plumbing
-(IK, action checks, success tests) costs little on top of MuJoCo.
+inside ``env.step`` (control steps/s x substeps; IK, action checks and the camera renders
+included), raw ``mujoco.Renderer`` fps at the observation size against the env's own camera
+render, and two ratios: env control steps/s over the raw cost of one control step
+(``n_substeps`` raw mj_steps plus one raw render per camera), and env render fps over raw render
+fps. Ratios close to 1 mean the env's plumbing (IK, action checks, success tests) costs little on
+top of MuJoCo.
 """
 
 from __future__ import annotations
@@ -55,7 +56,7 @@ def bench(env_id: str, steps: int, size: int) -> dict[str, float]:
     env_fps = _rate(lambda: u.render_camera(camera), steps)
     renderer.close()
     env.close()
-    raw_ctrl = 1.0 / (u.n_substeps / raw_step + 1.0 / raw_fps)
+    raw_ctrl = 1.0 / (u.n_substeps / raw_step + len(u.cameras) / raw_fps)
     return {
         "raw_mj_step_per_s": raw_step,
         "env_physics_steps_per_s": env_ctrl * u.n_substeps,
