@@ -218,6 +218,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 10,
                 SUCCESS,
                 400,
+                f"{_ALOHA}.cut_sushi:AlohaCutSushiEnv",
                 paper_score=0.60,
             ),
             EnvSpec(

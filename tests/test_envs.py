@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -220,4 +221,29 @@ def test_policy_built_before_the_first_reset(env_id, policy_name):
     obs, info = env.reset(seed=0)
     policy.reset(info["task"], seed=0)
     env.step(policy.act(obs)[0].astype(np.float32))
+    env.close()
+
+
+def test_cut_needs_the_blade_through_the_middle_of_the_roll():
+    """A blade brought down to the board across the roll's middle cuts; beside it, it does not."""
+    from scipy.spatial.transform import Rotation
+
+    from crossformer_bench.envs.aloha.cut_sushi import BLADE_HALF, BLADE_POS, BOARD_TOP
+
+    env = gym.make("CrossFormer/ALOHA-CutSushi-v0", image_size=16)
+    u = env.unwrapped
+    env.reset(seed=0)
+    a, b = u.body_pos("sushi_a"), u.body_pos("sushi_b")
+    middle, yaw = (a + b) / 2, float(np.arctan2(*(b - a)[1::-1]))
+    across = Rotation.from_euler("z", yaw + np.pi / 2)
+    z = BOARD_TOP + BLADE_HALF[2] - BLADE_POS[2] + 0.001
+    axis = (b - a) / np.linalg.norm(b - a)
+    for offset, rot, cuts in [
+        (0.0, across, True),
+        (0.02, across, False),  # a near miss: 2 cm to the side of the middle plane
+        (0.0, Rotation.from_euler("z", yaw), False),  # blade along the roll, not across it
+    ]:
+        u.set_body_pose("knife", np.r_[(middle + offset * axis)[:2], z], rot=rot)
+        mujoco.mj_forward(u.model, u.data)
+        assert u.blade_cuts() is cuts, (offset, cuts)
     env.close()

@@ -1,0 +1,101 @@
+"""``CrossFormer/ALOHA-CutSushi-v0``: "use the knife to cut the sushi" (language task)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from crossformer_bench.envs.aloha.bimanual import AlohaBimanualEnv
+from crossformer_bench.envs.base import Evaluation
+
+HALF = 0.0175  # each half's half length along the roll
+SUSHI_Z = 0.012 + 0.018  # resting on the board
+BOARD_TOP = 0.012
+KNIFE_Z = 0.055  # the knife's origin when its blade stands on the desk in the block
+BLADE_HALF = np.array([0.03, 0.001, 0.035])
+BLADE_POS = np.array([0.0, 0.0, -0.02])  # blade centre in the knife's frame
+CUT_PLANE_TOL = 0.008  # the blade within 8 mm of the roll's middle plane
+CUT_ANGLE_COS = np.cos(np.deg2rad(25.0))  # and within 25 degrees of parallel to it
+CUT_DEPTH = 0.004  # its edge down to within 4 mm of the board
+
+
+class AlohaCutSushiEnv(AlohaBimanualEnv):
+    """Use the knife to cut the sushi.
+
+    ## Description
+    A sushi roll piece (rice and nori, 3.5 cm long) lies on a cutting board between the arms;
+    a knife stands blade-down in a knife block nearer the right arm. The robot has to draw the
+    knife, turn its blade across the roll and bring it down through the roll to the board. The
+    roll is two halves held together until the cut; a cut is decided geometrically, as the blade
+    does not collide with the roll: the blade's plane within 8 mm of the roll's middle and within
+    25 degrees of parallel to it, across the roll, and its edge down to within 4 mm of the board.
+    A blade brought down beside the roll (a near miss) does not cut. Positions and headings are
+    drawn from the seed. The instruction is "use the knife to cut the sushi". The shared
+    ``AlohaBimanualEnv`` docstring documents the spaces.
+
+    ## Success
+    The roll is cut (its halves are released from each other) and the knife is still held.
+    Stages in ``info``: ``knife_grasped``, ``knife_drawn`` (lifted out of the block), ``cut``;
+    ``partial_success`` is ``knife_drawn``.
+
+    ## Episode End
+    Terminates on success; truncates at the time limit (400 steps, 20 s) or on divergence.
+
+    ## Version History
+    - v0: initial version.
+    """
+
+    env_id = "CrossFormer/ALOHA-CutSushi-v0"
+    xml_file = "cut_sushi.xml"
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._whole = self.model.eq("sushi_whole").id
+
+    def _layout(self, rng: np.random.Generator) -> None:
+        centre = np.array([rng.uniform(-0.04, 0.04), rng.uniform(0.02, 0.08), SUSHI_Z])
+        yaw = rng.uniform(-0.3, 0.3)
+        axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+        self.set_body_pose("sushi_a", centre - HALF * axis, yaw)
+        self.set_body_pose("sushi_b", centre + HALF * axis, yaw)
+        block = np.array([rng.uniform(0.16, 0.24), rng.uniform(-0.14, -0.08), 0.03])
+        self.set_mocap_pose("knife_block", block)
+        self.set_body_pose("knife", np.r_[block[:2], KNIFE_Z])
+
+    def _reset_task(self) -> None:
+        self._stages = {"knife_grasped": False, "knife_drawn": False, "cut": False}
+
+    def blade_cuts(self) -> bool:
+        """Whether the blade, where it is now, cuts through the roll's middle plane."""
+        knife = self.body_rot("knife").as_matrix()
+        blade_centre = self.body_pos("knife") + knife @ BLADE_POS
+        edge_z = blade_centre[2] - np.abs(knife[2]) @ BLADE_HALF
+        a, b = self.body_pos("sushi_a"), self.body_pos("sushi_b")
+        middle, axis = (a + b) / 2, (b - a) / np.linalg.norm(b - a)
+        normal = knife[:, 1]  # the blade is thin along the knife's y
+        across = np.linalg.norm(
+            (blade_centre - middle)[:2] - axis[:2] * ((blade_centre - middle)[:2] @ axis[:2])
+        )
+        return bool(
+            abs((blade_centre - middle) @ axis) < CUT_PLANE_TOL
+            and abs(normal @ axis) > CUT_ANGLE_COS
+            and across < BLADE_HALF[0] - 0.01
+            and edge_z < BOARD_TOP + CUT_DEPTH
+        )
+
+    def _after_substep(self) -> None:
+        if self.data.eq_active[self._whole] and self.blade_cuts():
+            self.data.eq_active[self._whole] = 0
+
+    def _evaluate(self) -> Evaluation:
+        st = self._stages
+        held = self.held_by("right", "knife")
+        st["knife_grasped"] |= bool(held)
+        st["knife_drawn"] |= bool(held and self.body_pos("knife")[2] > KNIFE_Z + 0.07)
+        st["cut"] |= not bool(self.data.eq_active[self._whole])
+        success = st["cut"] and held
+        return self.success_evaluation(success, **st, partial_success=st["knife_drawn"])
+
+    def make_expert(self, noise: float = 0.0):
+        from crossformer_bench.envs.aloha.experts import CutSushiExpert
+
+        return CutSushiExpert(self, noise=noise)
