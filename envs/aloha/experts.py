@@ -12,6 +12,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.envs.aloha.bimanual import HOME_Q, SIDES, TOP_DOWN
+from crossformer_bench.envs.expert import PhaseExpert
 
 SPEED = 0.01  # m per control step (0.2 m/s at 20 Hz)
 SLOW = 0.004
@@ -24,22 +25,13 @@ def grasp_rot(side: str, yaw: float) -> Rotation:
     return Rotation.from_euler("z", yaw) * GRASP_ROT[side]
 
 
-class BimanualExpert:
+class BimanualExpert(PhaseExpert):
     """Shared mechanics: commanded TCPs per arm, bounded-speed moves, IK to the joint action."""
 
-    PHASES: tuple[str, ...] = ()
-
-    def __init__(self, env, noise: float = 0.0):
-        if noise < 0:
-            raise ValueError(f"noise must be >= 0, got {noise}")
-        self.env = env
-        self.noise = float(noise)
-        self.reset(seed=None)
+    CLOSE_STEPS = 8  # control steps the grippers get to close
 
     def reset(self, seed: int | None = None) -> None:
-        self.rng = np.random.default_rng(seed)
-        self.phase = self.PHASES[0]
-        self.counter = 0
+        super().reset(seed)
         self.cmd: dict[str, np.ndarray] = {}  # read from the arms at the first act
         self.q: dict[str, np.ndarray] = {}
 
@@ -72,6 +64,10 @@ class BimanualExpert:
         return np.clip(action, env.action_space.low, env.action_space.high).astype(np.float32)
 
     def advance(self, reached: bool, order: dict[str, str]) -> None:
+        """Go to the next phase of ``order`` once there; the "close" phase lasts CLOSE_STEPS."""
+        if self.phase == "close":
+            self.counter += 1
+            reached = self.counter >= self.CLOSE_STEPS
         if reached and self.phase in order:
             self.phase, self.counter = order[self.phase], 0
 
@@ -106,9 +102,6 @@ class UncapExpert(BimanualExpert):
             targets["right"] = targets["right"] + self.PULL * self.axis
         slow = self.phase in ("descend", "pull")
         reached = self.move(targets, SLOW if slow else SPEED, noisy=self.phase != "close")
-        if self.phase == "close":
-            self.counter += 1
-            reached = self.counter >= 8
         self.advance(
             reached,
             {
@@ -158,9 +151,6 @@ class CutSushiExpert(BimanualExpert):
             yaw = cut_yaw + np.pi / 2
         slow = self.phase in ("descend", "cut")
         reached = self.move({"right": target}, SLOW if slow else SPEED, noisy=self.phase != "close")
-        if self.phase == "close":
-            self.counter += 1
-            reached = self.counter >= 8
         self.advance(
             reached,
             {

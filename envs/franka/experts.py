@@ -7,27 +7,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from crossformer_bench.envs.expert import PhaseExpert
+
 HALF_TURN = Rotation.from_euler("z", np.pi)
 
 if TYPE_CHECKING:
-    from crossformer_bench.envs.franka.flip_pot import FrankaFlipPotEnv
+    pass
 
 
-class WaypointExpert:
-    """Shared mechanics: a phase machine whose phases move toward a pose, with optional noise
-    proportional to each motion (it fades as the TCP converges)."""
-
-    def __init__(self, env, noise: float = 0.0):
-        if noise < 0:
-            raise ValueError(f"noise must be >= 0, got {noise}")
-        self.env = env
-        self.noise = float(noise)
-        self.reset(seed=None)
-
-    def reset(self, seed: int | None = None) -> None:
-        self.rng = np.random.default_rng(seed)
-        self.phase = self.PHASES[0]
-        self.counter = 0
+class WaypointExpert(PhaseExpert):
+    """Franka experts: phases move toward a pose, with optional noise proportional to each motion
+    (it fades as the TCP converges)."""
 
     def move(self, pos, rot, gripper, speed=1.0, noisy=True) -> np.ndarray:
         a = self.env.pose_action(pos, rot, gripper, speed)
@@ -49,9 +39,6 @@ class FlipPotExpert(WaypointExpert):
     PHASES = ("orient", "pregrasp", "enter", "close", "flip", "open", "retreat", "hold")
     GRASP_DEPTH = 0.088  # grasp point along the pot's axis from its base (the rim is at 0.1)
     ARC_STEP = 0.07  # rad of pot rotation per control step
-
-    def __init__(self, env: FrankaFlipPotEnv, noise: float = 0.0):
-        super().__init__(env, noise)
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)

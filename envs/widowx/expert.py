@@ -16,6 +16,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.envs.base import angle_wrap
+from crossformer_bench.envs.expert import PhaseExpert
 
 if TYPE_CHECKING:
     from crossformer_bench.envs.widowx.tabletop import WidowXTabletopEnv
@@ -29,23 +30,17 @@ CLOSE_STEPS = 3
 OPEN_STEPS = 2
 
 
-class PickPlaceExpert:
+class PickPlaceExpert(PhaseExpert):
     """Phase machine: approach, descend, close, lift, carry, lower, open, retreat, hold."""
 
     PHASES = ("approach", "descend", "close", "lift", "carry", "lower", "open", "retreat", "hold")
 
     def __init__(self, env: WidowXTabletopEnv, noise: float = 0.0):
-        if noise < 0:
-            raise ValueError(f"noise must be >= 0, got {noise}")
-        self.env = env
         self.limits = env.robot.spec
-        self.noise = float(noise)
-        self.reset(seed=None)
+        super().__init__(env, noise)
 
     def reset(self, seed: int | None = None) -> None:
-        self.rng = np.random.default_rng(seed)
-        self.phase = "approach"
-        self.counter = 0
+        super().reset(seed)
         self.plan = None
         self.yaw = None
 
