@@ -59,8 +59,9 @@ class MujocoTaskEnv(gym.Env):
       gives the same episode, pixels included, in this process or another;
     - checks every action: wrong shape, non-float dtype, NaN/inf or values outside the declared
       bounds raise ``ValueError`` naming the problem;
-    - steps physics ``n_substeps`` times a control step and ends the episode as truncated, with
-      ``info["diverged"]`` saying why, when the state turns non-finite or MuJoCo warns;
+    - steps physics ``n_substeps`` times a control step (the spec's control rate) and ends the
+      episode as truncated, with ``info["diverged"]`` saying why, when the state turns
+      non-finite or MuJoCo warns;
     - reports ``info["is_success"]``, ``info["score"]`` (the task metric) and the reward terms.
     """
 
@@ -70,7 +71,6 @@ class MujocoTaskEnv(gym.Env):
     def __init__(
         self,
         model: mujoco.MjModel,
-        n_substeps: int,
         image_size: tuple[int, int] | int = 128,
         render_mode: str | None = None,
         render_size: tuple[int, int] | int | None = None,
@@ -85,7 +85,8 @@ class MujocoTaskEnv(gym.Env):
         self.render_mode = render_mode
         self.model = model
         self.data = mujoco.MjData(model)
-        self.n_substeps = int(n_substeps)
+        # One control step at the spec's rate: the timestep must divide it.
+        self.n_substeps = round(1.0 / (self.task_spec.control_hz * model.opt.timestep))
         self.dt = self.model.opt.timestep * self.n_substeps
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.dt)}
         h, w = self.image_size

@@ -7,6 +7,7 @@ from scipy.spatial.transform import Rotation
 
 REST_LIN_VEL = 0.03  # m/s: an object moving slower than this is at rest
 REST_ANG_VEL = 0.5  # rad/s
+TABLE_GEOM = "table"  # the work surface's geom name, in every scene
 
 
 class SceneQueries:
@@ -69,3 +70,7 @@ class SceneQueries:
 
     def touching(self, body_a: str, body_b: str) -> bool:
         return self.contacting(self.geoms_of(body_a), self.geoms_of(body_b))
+
+    def on_table(self, body: str) -> bool:
+        """``body`` touches the work surface (the geom named ``TABLE_GEOM``)."""
+        return self.contacting(self.geoms_of(body), {self.model.geom(TABLE_GEOM).id})

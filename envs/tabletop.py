@@ -19,14 +19,12 @@ from crossformer_bench.envs.arm import Arm, ArmSpec, EndEffectorController
 from crossformer_bench.envs.base import MujocoTaskEnv
 from crossformer_bench.envs.scene import SceneQueries
 from crossformer_bench.spec import (
-    ENVS,
     GOAL_IMAGE,
     IMAGE_PRIMARY,
     LANGUAGE,
     LANGUAGE_INSTRUCTION,
 )
 
-TABLE_GEOM = "table"
 PRIMARY_CAMERA = "over_shoulder"
 
 
@@ -49,9 +47,7 @@ class ArmTabletopEnv(SceneQueries, MujocoTaskEnv):
         render_size: tuple[int, int] | int | None = None,
     ):
         model = self._build_spec().compile()
-        control_hz = ENVS[self.env_id].control_hz
-        n_substeps = round(1.0 / (control_hz * model.opt.timestep))
-        super().__init__(model, n_substeps, image_size, render_mode, render_size)
+        super().__init__(model, image_size, render_mode, render_size)
         self.robot = Arm(model, self.arm_spec)
         self.controller = EndEffectorController(self.robot, posture=self.posture)
         self._home_q = self.robot.ik(
@@ -61,7 +57,6 @@ class ArmTabletopEnv(SceneQueries, MujocoTaskEnv):
             np.flatnonzero(np.isin(model.geom_bodyid, self.robot.finger_bodies)).tolist()
         )
         self._pad_geoms = [int(g) for g in self.robot.pad_geoms]
-        self._table_geom = model.geom(TABLE_GEOM).id
 
     # ----- scene construction ----------------------------------------------------------------
     def _build_spec(self) -> mujoco.MjSpec:
@@ -105,9 +100,6 @@ class ArmTabletopEnv(SceneQueries, MujocoTaskEnv):
             )
 
     # ----- gripper and table ---------------------------------------------------------------
-    def on_table(self, body: str) -> bool:
-        return self.contacting(self.geoms_of(body), {self._table_geom})
-
     def released(self, body: str) -> bool:
         """No finger of the gripper touches ``body``."""
         return not self.contacting(self.geoms_of(body), self._finger_geoms)

@@ -14,7 +14,6 @@ from crossformer_bench.envs.arm import Arm, ArmSpec
 from crossformer_bench.envs.base import MujocoTaskEnv
 from crossformer_bench.envs.scene import SceneQueries
 from crossformer_bench.spec import (
-    ENVS,
     IMAGE_HIGH,
     IMAGE_LEFT_WRIST,
     IMAGE_RIGHT_WRIST,
@@ -26,7 +25,6 @@ XML_DIR = Path(__file__).parent / "xmls"
 SIDES = ("left", "right")
 ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
 FINGER_TRAVEL = 0.036  # one pad's opening (m)
-TABLE_GEOM = "table"
 # Gripper pointing down with its fingers across the world x axis, in each arm's base frame.
 TOP_DOWN = Rotation.from_euler("y", np.pi / 2)
 HOME_Q = np.array([0.0, -0.6, 0.9, 0.0, 0.9, 0.0])
@@ -82,10 +80,8 @@ class AlohaBimanualEnv(SceneQueries, MujocoTaskEnv):
         render_size: tuple[int, int] | int | None = None,
     ):
         model = self._build_spec().compile()
-        n_substeps = round(1.0 / (ENVS[self.env_id].control_hz * model.opt.timestep))
         self.arms = {side: Arm(model, arm_spec(side)) for side in SIDES}
-        super().__init__(model, n_substeps, image_size, render_mode, render_size)
-        self._table_geom = model.geom(TABLE_GEOM).id
+        super().__init__(model, image_size, render_mode, render_size)
 
     def _build_spec(self) -> mujoco.MjSpec:
         spec = mujoco.MjSpec.from_file(str(XML_DIR / self.xml_file))
@@ -165,9 +161,6 @@ class AlohaBimanualEnv(SceneQueries, MujocoTaskEnv):
         """Both pads of ``side``'s gripper touch ``body``."""
         geoms = self.geoms_of(body)
         return all(self.contacting(geoms, {int(p)}) for p in self.arms[side].pad_geoms)
-
-    def on_table(self, body: str) -> bool:
-        return self.contacting(self.geoms_of(body), {self._table_geom})
 
     def _step_info(self) -> dict[str, Any]:
         return {f"{side}_tcp_pos": self.arms[side].tcp_pose(self.data)[0] for side in SIDES}
