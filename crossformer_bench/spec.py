@@ -18,6 +18,9 @@ IMAGE_RIGHT_WRIST = "image_right_wrist"
 PROPRIO_BIMANUAL = "proprio_bimanual"
 PROPRIO_QUADRUPED = "proprio_quadruped"
 IMAGE_KEYS = (IMAGE_PRIMARY, IMAGE_HIGH, IMAGE_NAV, IMAGE_LEFT_WRIST, IMAGE_RIGHT_WRIST)
+# Navigation: the current subgoal's image from the topological map, refreshed every step, so it
+# travels in the observation (the reset ``info["task"]`` holds the first one).
+GOAL_IMAGE_NAV = "goal_image_nav"
 PROPRIO_DIMS = MappingProxyType({PROPRIO_BIMANUAL: 14, PROPRIO_QUADRUPED: 59})
 
 # Task keys: they travel in the reset ``info["task"]`` dict, not in the observation (see README,
@@ -50,7 +53,11 @@ HEADS: MappingProxyType[str, HeadSpec] = MappingProxyType(
 
 @dataclass(frozen=True)
 class EmbodimentSpec:
-    """A simulated robot: the head it is controlled through, its control rate and its sensors."""
+    """A simulated robot: the head it is controlled through, its control rate and its sensors.
+
+    ``zero_shot`` embodiments are evaluated without any of their data in the training mixture, as
+    the paper does with the Tello; data generators and mixtures must leave them out.
+    """
 
     name: str
     head: str
@@ -58,6 +65,7 @@ class EmbodimentSpec:
     cameras: tuple[str, ...]
     proprio: str | None = None
     paper_dataset: str = ""
+    zero_shot: bool = False
 
 
 EMBODIMENTS: MappingProxyType[str, EmbodimentSpec] = MappingProxyType(
@@ -76,7 +84,7 @@ EMBODIMENTS: MappingProxyType[str, EmbodimentSpec] = MappingProxyType(
             ),
             EmbodimentSpec("LoCoBot", "nav", 4.0, (IMAGE_NAV,), None, "GNM"),
             EmbodimentSpec("Go1", "quadruped", 20.0, (), PROPRIO_QUADRUPED, "Go1-walk"),
-            EmbodimentSpec("Tello", "nav", 4.0, (IMAGE_NAV,), None, ""),
+            EmbodimentSpec("Tello", "nav", 4.0, (IMAGE_NAV,), None, "", zero_shot=True),
         )
     }
 )
@@ -127,6 +135,8 @@ class EnvSpec:
 _WIDOWX = "crossformer_bench.envs.widowx"
 _FRANKA = "crossformer_bench.envs.franka"
 _ALOHA = "crossformer_bench.envs.aloha"
+_LOCOBOT = "crossformer_bench.envs.locobot"
+_TELLO = "crossformer_bench.envs.tello"
 
 # ``paper_score`` is CrossFormer's score in the paper's detailed results table, for reference.
 ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
@@ -229,6 +239,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 2,
                 SUBGOAL_FRACTION,
                 400,
+                f"{_LOCOBOT}.obstacle_avoidance:LoCoBotObstacleAvoidanceEnv",
                 trial_unit="locations",
                 paper_score=0.95,
             ),
@@ -240,6 +251,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 2,
                 SUBGOAL_FRACTION,
                 400,
+                f"{_LOCOBOT}.cornering:LoCoBotCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.95,
             ),
@@ -251,6 +263,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 2,
                 SUBGOAL_FRACTION,
                 400,
+                f"{_LOCOBOT}.sharp_cornering:LoCoBotSharpCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.88,
             ),
@@ -262,6 +275,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 1,
                 NORMALIZED_REWARD,
                 30000,
+                "crossformer_bench.envs.go1.walk:Go1WalkEnv",
                 trial_unit="run(s) of 25 simulated minutes",
                 paper_score=1.0,
             ),
@@ -273,6 +287,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 3,
                 SUBGOAL_FRACTION,
                 400,
+                f"{_TELLO}.cornering:TelloCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.82,
             ),
