@@ -118,9 +118,15 @@ def test_expert_solves_a_few_seeds(env):
         assert info["partial_success"] is True  # a plain bool: episode records are JSON
 
 
+# The most a random policy may score on each metric in these tests (a success task: never).
+RANDOM_CEILING = {spec.SUCCESS: 0.0, spec.SUBGOAL_FRACTION: 0.1, spec.NORMALIZED_REWARD: 0.5}
+
+
 def test_random_policy_fails(env):
+    ceiling = RANDOM_CEILING[spec.env_spec(env.spec.id).metric]
     for seed in (0, 1):
-        assert not _run(env, "random", seed)["is_success"]
+        info = _run(env, "random", seed)
+        assert not info["is_success"] and info["score"] <= ceiling
 
 
 def test_goal_image_shows_the_solved_scene():
@@ -144,6 +150,10 @@ def test_prefix_form_works_without_import():
     assert out.stdout.strip().endswith("ok")
 
 
+# Per-step info entries that trace the robot: the arms' TCPs, a mobile robot's pose.
+TRACE_SUFFIXES = ("tcp_pos", "pose")
+
+
 def _tcp_path(env, noise: float, seed: int) -> tuple[np.ndarray, bool]:
     from crossformer_bench.policies.scripted import ScriptedPolicy
 
@@ -153,7 +163,9 @@ def _tcp_path(env, noise: float, seed: int) -> tuple[np.ndarray, bool]:
     path = []
     while True:
         obs, _, terminated, truncated, info = env.step(policy.act(obs)[0])
-        path.append(np.concatenate([v for k, v in sorted(info.items()) if k.endswith("tcp_pos")]))
+        path.append(
+            np.concatenate([v for k, v in sorted(info.items()) if k.endswith(TRACE_SUFFIXES)])
+        )
         if terminated or truncated:
             return np.asarray(path), bool(info["is_success"])
 
@@ -187,14 +199,15 @@ def test_render_mode_rgb_array_uses_render_size():
 @pytest.mark.slow
 @pytest.mark.parametrize("env_id", BUILT)
 def test_paper_protocol_floors(env_id):
-    """The benchmark's requirement on the paper-protocol seeds: expert >= 95%, random <= 5%."""
+    """The benchmark's requirement on the paper-protocol seeds: the expert scores >= 0.95 on the
+    task metric, random <= 0.05 (success rate for success tasks, subgoal fraction for nav)."""
     from crossformer_bench.evaluation.protocol import get_protocol
 
     row = spec.ENVS[env_id]
     seeds = get_protocol("paper").seeds(row)
     env = gym.make(env_id, image_size=32)
-    expert = np.mean([_run(env, "scripted", s)["is_success"] for s in seeds])
-    random = np.mean([_run(env, "random", s)["is_success"] for s in seeds])
+    expert = np.mean([_run(env, "scripted", s)["score"] for s in seeds])
+    random = np.mean([_run(env, "random", s)["score"] for s in seeds])
     env.close()
     assert expert >= 0.95 and random <= 0.05, (expert, random)
 

@@ -211,6 +211,9 @@ def _worker_episode(job: Job) -> dict[str, Any]:
 def run_episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[str, Any]:
     """Run one episode: reset env and policy with the episode seed, step until it ends.
 
+    The record keeps the final step's ``info["episode_metrics"]`` under ``metrics`` (e.g. the
+    Go1 run's absolute reward and speed, a navigation episode's subgoals reached).
+
     A failure is re-raised as ``EpisodeFailed`` naming the env and seed, so a crash in a worker
     process says which episode to rerun.
     """
@@ -251,7 +254,18 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         "partial_success": None if partial is None else bool(partial),
         "diverged": info.get("diverged"),
         "clipped_steps": executor.clipped,
+        "metrics": _jsonable(info.get("episode_metrics", {})),
     }
+
+
+def _jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
+    """An env's ``episode_metrics`` as plain JSON values (numpy scalars and arrays converted)."""
+    out = {}
+    for k, v in metrics.items():
+        if hasattr(v, "tolist"):
+            v = v.tolist()
+        out[str(k)] = v
+    return out
 
 
 def _close(cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> None:

@@ -31,6 +31,8 @@ from crossformer_bench.spec import GOAL_IMAGE_NAV, IMAGE_NAV
 
 GOAL_RADIUS = 0.4  # m: closest to the goal node and this near its pose ends the episode
 ROBOT = "robot_"  # prefix of the attached robot's names
+# Recorded maps, shared by every env instance of a process: (env id, location, image size).
+_MAPS: dict[tuple[str, int, tuple[int, int]], TopologicalMap] = {}
 
 
 def arc_command(waypoint: np.ndarray, period: float, v_max: float, w_max: float):
@@ -110,7 +112,6 @@ class NavEnv(MujocoTaskEnv):
         model = spec.compile()
         self.localizer: Localizer = localizer or GroundTruthLocalizer()
         self._truth = GroundTruthLocalizer()
-        self._maps: dict[int, TopologicalMap] = {}
         self._seed: int | None = None
         super().__init__(model, image_size, render_mode, render_size)
         self._root_q, self._root_v = self._free_adr()
@@ -179,11 +180,13 @@ class NavEnv(MujocoTaskEnv):
 
     # ----- the map -----------------------------------------------------------------------------
     def topomap(self, location: int | None = None) -> TopologicalMap:
-        """The location's topological map, recorded by an expert traversal on first use."""
+        """The location's topological map, recorded by an expert traversal on first use (and
+        shared with the process's other instances of this env at this image size)."""
         k = self.location if location is None else location
-        if k not in self._maps:
-            self._maps[k] = self._record_map(k)
-        return self._maps[k]
+        key = (self.env_id, k, self.image_size)
+        if key not in _MAPS:
+            _MAPS[key] = self._record_map(k)
+        return _MAPS[key]
 
     def _record_map(self, k: int) -> TopologicalMap:
         from crossformer_bench.envs.nav.expert import PathFollowingExpert
@@ -227,7 +230,10 @@ class NavEnv(MujocoTaskEnv):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         self._seed = seed
         self._options = options or {}
-        return super().reset(seed=seed, options=options)
+        obs, info = super().reset(seed=seed, options=options)
+        # The first subgoal is the localizer's, as in every later observation.
+        info["task"][IMAGE_NAV] = obs[GOAL_IMAGE_NAV].copy()
+        return obs, info
 
     def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
         n = len(self.locations)
@@ -248,31 +254,36 @@ class NavEnv(MujocoTaskEnv):
         self._closest = self._start_node
         self._last_hops = topomap.hops(self._start_node)
         self._policy_node: int | None = None
+        self._frame: np.ndarray | None = None
         self._subgoal = topomap.subgoal(self._start_node)
-        return {
-            IMAGE_NAV: topomap.images[self._subgoal].copy(),
-            GOAL_IMAGE_NAV: topomap.images[-1].copy(),
-        }
+        return {IMAGE_NAV: None, GOAL_IMAGE_NAV: topomap.images[-1].copy()}
 
     def _apply_action(self, action: np.ndarray) -> None:
         self._drive(*arc_command(action, 1.0 / self.task_spec.control_hz, self.v_max, self.w_max))
 
-    def _get_obs(self) -> dict[str, Any]:
-        image = self.render_camera(ROBOT + "nav_cam")
+    def _localize(self) -> None:
+        """Render the camera, let the localizer name the closest node, and pick the subgoal."""
         topomap = self.topomap()
+        self._frame = self.render_camera(ROBOT + "nav_cam")
         self._policy_node = self.localizer.localize(
-            image, self.robot_pose(), topomap, self._policy_node
+            self._frame, self.robot_pose(), topomap, self._policy_node
         )
         self._subgoal = topomap.subgoal(self._policy_node)
-        return {IMAGE_NAV: image, GOAL_IMAGE_NAV: topomap.images[self._subgoal].copy()}
+
+    def _get_obs(self) -> dict[str, Any]:
+        if self._frame is None:  # at reset; a step localised in _evaluate
+            self._localize()
+        image, self._frame = self._frame, None
+        return {IMAGE_NAV: image, GOAL_IMAGE_NAV: self.topomap().images[self._subgoal].copy()}
 
     def _evaluate(self) -> Evaluation:
+        self._localize()
         topomap = self.topomap()
         pose = self.robot_pose()
         self._closest = self._truth.localize(None, pose, topomap, self._closest)
         hops = topomap.hops(self._closest)
-        total = max(topomap.hops(self._start_node), 1)
-        progress = (self._last_hops - hops) / total
+        total = topomap.hops(self._start_node)
+        progress = (self._last_hops - hops) / max(total, 1)
         self._last_hops = hops
         score = subgoal_fraction(topomap, self._start_node, self._closest)
         near_goal = np.linalg.norm(pose[:2] - topomap.poses[-1, :2]) < GOAL_RADIUS
@@ -284,7 +295,14 @@ class NavEnv(MujocoTaskEnv):
             metrics={
                 "partial_success": bool(score >= 0.5),
                 "nodes_to_goal": int(hops),
-                "path_nodes": int(topomap.hops(self._start_node)),
+                "path_nodes": total,
+                "episode_metrics": {
+                    "location": self.location,
+                    "location_name": self.locations[self.location].name,
+                    "subgoals_reached": max(0, total - int(hops)),
+                    "path_nodes": total,
+                    "map_nodes": len(topomap),
+                },
             },
         )
 
