@@ -209,6 +209,41 @@ def evaluate_cmd(
     )
 
 
+EXPERT_TRAINERS = ("go1",)
+
+
+@app.command("train-expert")
+def train_expert_cmd(
+    robot: Annotated[str, typer.Argument(help=f"Which RL expert: {', '.join(EXPERT_TRAINERS)}.")],
+    minutes: Annotated[float, typer.Option(min=0.1, help="Wall-clock training time.")] = 20.0,
+    out: Annotated[Path, typer.Option(help="Run folder (checkpoints, learning curve).")] = Path(
+        "runs/go1_expert"
+    ),
+    resume: Annotated[bool, typer.Option(help="Continue the run in --out.")] = False,
+    n_envs: Annotated[int, typer.Option(min=1, help="Parallel (DummyVecEnv) envs.")] = 8,
+    seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
+    ship: Annotated[
+        bool,
+        typer.Option(
+            help="Afterwards copy the policy into assets/go1_expert and record its reference "
+            "rewards (reference.json) on the paper seed."
+        ),
+    ] = False,
+) -> None:
+    """Train an RL expert with stable-baselines3 PPO (the Go1 walking expert)."""
+    if robot not in EXPERT_TRAINERS:
+        raise typer.BadParameter(
+            f"unknown expert {robot!r}; valid:{_valid(EXPERT_TRAINERS)}", param_hint="ROBOT"
+        )
+    from crossformer_bench.envs.go1 import train as go1_train
+
+    run = go1_train.train(minutes=minutes, out=out, resume=resume, n_envs=n_envs, seed=seed)
+    console.print(f"Wrote {run}/: latest.zip, vecnormalize.json, learning_curve.csv/.png")
+    if ship:
+        dest = go1_train.ship(run)
+        console.print(f"Shipped the expert to {dest}/")
+
+
 @leaderboard_app.command("validate")
 def validate_cmd(
     files: Annotated[list[Path], typer.Argument(help="Submission CSV files.")],

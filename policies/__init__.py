@@ -12,6 +12,8 @@ from crossformer_bench.policies.scripted import ScriptedPolicy
 
 POLICIES: dict[str, Callable[..., Policy]] = {
     "scripted": ScriptedPolicy,
+    # Each env's reference expert (scripted, or the RL expert for Go1): the same policy.
+    "expert": ScriptedPolicy,
     "random": RandomPolicy,
 }
 

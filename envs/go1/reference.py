@@ -1,0 +1,216 @@
+"""The RL expert's reference rewards behind the Go1 normalised score.
+
+The score of a Go1 episode is its accumulated reward over the expert's from the same start state
+(the same seed) over the same number of steps (after a fall: over the whole 30000-step run).
+``assets/go1_expert/reference.json`` ships, per protocol seed, the digest of the start state, the
+expert's total over the full run and, for the paper seed 0, its cumulative reward after every
+step (float64, base64, so the expert's own score is exactly 1.0). Entries are used only when the
+start-state digest, the reward version and the policy file's sha256 all match; otherwise, and for
+any other seed, a private env rolls the expert out from the same start, alongside the episode (as
+far as the episode has got), and the curve is cached in memory for the process.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import json
+import warnings
+from collections import OrderedDict
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+
+from crossformer_bench.envs.go1.expert import EXPERT_DIR
+from crossformer_bench.spec import ENVS
+
+ENV_ID = "CrossFormer/Go1-Walk-v0"
+HORIZON = ENVS[ENV_ID].max_episode_steps
+REFERENCE_FILE = "reference.json"
+FORMAT = 1
+_CACHE_SIZE = 16
+
+
+def policy_sha256(directory: Path = EXPERT_DIR) -> str:
+    return hashlib.sha256((Path(directory) / "policy.zip").read_bytes()).hexdigest()
+
+
+class ExpertReference:
+    """The expert's cumulative reward from one start state, after 1, 2, ... steps."""
+
+    def __init__(self, seed: int | None, snapshot: dict, curve=(), total: float | None = None):
+        self.seed = seed
+        self.snapshot = snapshot
+        self.curve: list[float] = list(curve)
+        self.total = total  # after HORIZON steps, if known
+        self._env = None
+        self._expert = None
+        self._obs = None
+        self._done = False
+
+    def cumulative(self, steps: int) -> float:
+        """The expert's accumulated reward after ``steps`` steps (flat after a fall)."""
+        if steps < 1:
+            raise ValueError(f"steps must be >= 1, got {steps}")
+        if steps <= len(self.curve):
+            return self.curve[steps - 1]
+        if steps == HORIZON and self.total is not None:
+            return self.total
+        self._extend(steps)
+        return self.curve[min(steps, len(self.curve)) - 1]
+
+    def _start(self) -> None:
+        from crossformer_bench.envs.go1.walk import Go1WalkEnv
+
+        env = Go1WalkEnv(expert_reference=False)
+        obs, _ = env.reset(seed=0 if self.seed is None else self.seed)
+        if self.seed is None:
+            obs = env.restore_snapshot(self.snapshot)
+        if env.state_digest() != self.snapshot["digest"]:
+            raise RuntimeError("the expert's reference rollout did not reproduce the start state")
+        self._env, self._obs = env, obs
+        self._expert = env.make_expert(noise=0.0)
+        self._cum = 0.0
+        self.curve = []  # a shipped prefix is recomputed (identically) from the start
+
+    def _step(self) -> None:
+        if self._done:
+            self.curve.append(self.curve[-1])
+            return
+        obs, r, terminated, truncated, _ = self._env.step(self._expert.act(self._obs))
+        self._obs = obs
+        self._cum += r
+        self.curve.append(self._cum)
+        self._done = terminated or truncated
+
+    def _extend(self, steps: int) -> None:
+        if self._env is None:
+            self._start()
+        while len(self.curve) < steps:
+            self._step()
+
+    def close(self) -> None:
+        if self._env is not None:
+            self._env.close()
+            self._env = None
+
+
+_cache: OrderedDict[str, ExpertReference] = OrderedDict()
+_shipped: dict | None = None
+
+
+def _load_shipped(directory: Path = EXPERT_DIR) -> dict:
+    """Shipped entries by start digest; empty (with a warning) when they do not apply."""
+    global _shipped
+    if _shipped is not None:
+        return _shipped
+    _shipped = {}
+    path = Path(directory) / REFERENCE_FILE
+    if not path.exists():
+        return _shipped
+    from crossformer_bench.envs.go1.walk import REWARD_VERSION
+
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        warnings.warn(f"ignoring {path}: {e}", stacklevel=2)
+        return _shipped
+    if data.get("reward_version") != REWARD_VERSION or data.get("policy_sha256") != policy_sha256(
+        directory
+    ):
+        warnings.warn(
+            f"ignoring {path}: made for another reward version or policy file; the expert's "
+            "reference is recomputed per seed",
+            stacklevel=2,
+        )
+        return _shipped
+    for entry in data["seeds"].values():
+        curve = ()
+        if "cumulative_f64_b64" in entry:
+            curve = np.frombuffer(base64.b64decode(entry["cumulative_f64_b64"]), "<f8").tolist()
+        _shipped[entry["start_digest"]] = {"curve": curve, "total": entry.get("total")}
+    return _shipped
+
+
+def reference_for(env) -> ExpertReference:
+    """The expert reference of ``env``'s current episode (shipped, cached or rolled out)."""
+    snap = env.start_snapshot
+    key = snap["digest"]
+    ref = _cache.get(key)
+    if ref is None:
+        shipped = _load_shipped().get(key, {})
+        ref = ExpertReference(
+            env.episode_seed, snap, shipped.get("curve", ()), shipped.get("total")
+        )
+        _cache[key] = ref
+        while len(_cache) > _CACHE_SIZE:
+            _cache.popitem(last=False)[1].close()
+    _cache.move_to_end(key)
+    return ref
+
+
+def expert_rollout(seed: int, steps: int = HORIZON) -> dict:
+    """Roll the expert out on ``seed`` for ``steps`` steps: digest, cumulative curve, metrics."""
+    from crossformer_bench.envs.go1.walk import Go1WalkEnv
+
+    env = Go1WalkEnv(expert_reference=False)
+    expert = env.make_expert(noise=0.0)
+    obs, _ = env.reset(seed=seed)
+    digest = env.state_digest()
+    cum, curve, fell = 0.0, [], False
+    for _ in range(steps):
+        obs, r, terminated, truncated, info = env.step(expert.act(obs))
+        cum += r
+        curve.append(cum)
+        if terminated or truncated:
+            fell = bool(info.get("fell", False))
+            break
+    curve += [cum] * (steps - len(curve))
+    m = env.episode_metrics()
+    env.close()
+    return {"start_digest": digest, "curve": curve, "fell": fell, **m}
+
+
+def write_reference(
+    directory: Path | str = EXPERT_DIR, seeds: Iterable[int] = (0,), curves_for=(0,)
+) -> Path:
+    """Roll the expert out on ``seeds`` (full runs) and write ``reference.json``."""
+    from crossformer_bench.envs.go1.walk import REWARD_VERSION
+
+    global _shipped
+    directory = Path(directory)
+    out = {
+        "format": FORMAT,
+        "env_id": ENV_ID,
+        "reward_version": REWARD_VERSION,
+        "policy_sha256": policy_sha256(directory),
+        "horizon": HORIZON,
+        "seeds": {},
+    }
+    for seed in seeds:
+        r = expert_rollout(seed)
+        entry = {
+            "start_digest": r["start_digest"],
+            "total": r["curve"][-1],
+            "fell": r["fell"],
+            "forward_speed": r["forward_speed"],
+            "distance_m": r["distance_m"],
+            "sim_seconds": r["sim_seconds"],
+        }
+        if seed in curves_for:
+            raw = np.asarray(r["curve"], dtype="<f8").tobytes()
+            entry["cumulative_f64_b64"] = base64.b64encode(raw).decode()
+        out["seeds"][str(seed)] = entry
+        print(
+            f"seed {seed}: reward {entry['total']:.1f}, speed {entry['forward_speed']:.3f} m/s, "
+            f"fell {entry['fell']}",
+            flush=True,
+        )
+    path = directory / REFERENCE_FILE
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps(out))
+    tmp.replace(path)
+    _shipped = None
+    _cache.clear()
+    return path
