@@ -25,7 +25,7 @@ from crossformer_bench.evaluation import (
 from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, plan
 from crossformer_bench.fileio import atomic_write
 from crossformer_bench.policies import POLICIES
-from crossformer_bench.spec import ENVS, EnvSpec
+from crossformer_bench.spec import EMBODIMENTS, ENVS, EnvSpec
 
 app = typer.Typer(
     help="CrossFormer's evaluation, rebuilt in MuJoCo: list the envs, evaluate a policy.",
@@ -41,7 +41,7 @@ err_console = Console(stderr=True)
 
 @app.command("list")
 def list_envs() -> None:
-    """List every env of the benchmark, built or not."""
+    """List every env of the benchmark, built or not, and the policies."""
     table = Table(title="crossformer-bench envs")
     table.add_column("env id", no_wrap=True)
     for col in ("embodiment", "head", "task modality", "paper trials", "metric", "built"):
@@ -49,7 +49,7 @@ def list_envs() -> None:
     for s in ENVS.values():
         table.add_row(
             s.id,
-            s.embodiment,
+            s.embodiment + (" (zero-shot)" if EMBODIMENTS[s.embodiment].zero_shot else ""),
             s.head,
             s.modality,
             f"{s.paper_trials} {s.trial_unit}",
@@ -57,6 +57,12 @@ def list_envs() -> None:
             "yes" if s.registered else "no",
         )
     console.print(table)
+    policies = Table(title="policies (--policy)")
+    policies.add_column("name", no_wrap=True)
+    policies.add_column("what it is")
+    for name, factory in POLICIES.items():
+        policies.add_row(name, (factory.__doc__ or "").strip().splitlines()[0])
+    console.print(policies)
 
 
 def _valid(names) -> str:

@@ -11,7 +11,7 @@ from crossformer_bench.policies.base import Policy
 
 
 class ScriptedPolicy(Policy):
-    """Dispatches to ``env.unwrapped.make_expert(noise)``, the task's scripted (or RL) expert.
+    """Each env's reference expert (scripted, or RL for Go1), via ``env.unwrapped.make_expert``.
 
     ``noise`` is the expert's action-noise scale, used by data generators for diversity; 0 is the
     reference expert that the benchmark requires to solve >= 95% of the protocol seeds.
