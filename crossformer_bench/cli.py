@@ -25,7 +25,7 @@ from crossformer_bench.evaluation import (
 from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, plan
 from crossformer_bench.fileio import atomic_write
 from crossformer_bench.policies import POLICIES
-from crossformer_bench.spec import EMBODIMENTS, ENVS, EnvSpec
+from crossformer_bench.spec import EMBODIMENTS, ENVS, EnvSpec, paper_env_specs
 
 app = typer.Typer(
     help="CrossFormer's evaluation, rebuilt in MuJoCo: list the envs, evaluate a policy.",
@@ -52,7 +52,7 @@ def list_envs() -> None:
             s.embodiment + (" (zero-shot)" if EMBODIMENTS[s.embodiment].zero_shot else ""),
             s.head,
             s.modality,
-            f"{s.paper_trials} {s.trial_unit}",
+            f"{s.paper_trials} {s.trial_unit}" if s.evaluated else "data only",
             s.metric,
             "yes" if s.registered else "no",
         )
@@ -74,8 +74,8 @@ def _resolve_suite(values: list[str]) -> tuple[list[EnvSpec], list[str]]:
     if "paper" in values:
         if len(values) > 1:
             raise typer.BadParameter("'paper' means every env; give it alone", param_hint="--suite")
-        return [s for s in ENVS.values() if s.registered], [
-            s.id for s in ENVS.values() if not s.registered
+        return [s for s in paper_env_specs() if s.registered], [
+            s.id for s in paper_env_specs() if not s.registered
         ]
     specs: list[EnvSpec] = []
     for v in dict.fromkeys(values):

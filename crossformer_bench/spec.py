@@ -105,7 +105,10 @@ class EnvSpec:
 
     ``entry_point`` is ``None`` while the env is not built yet: it is then listed but not
     registered, and ``--suite paper`` reports it as missing. ``paper_trials`` counts trials (or
-    locations, see ``trial_unit``) as in the paper's detailed results table.
+    locations, see ``trial_unit``) as in the paper's detailed results table. ``evaluated`` is
+    False for the data-only rows: sim stand-ins for more of the paper's training embodiments,
+    registered (and tested) like any env and recorded by the data generators, but not part of the
+    paper's evaluation table (``--suite paper``).
     """
 
     id: str
@@ -118,6 +121,7 @@ class EnvSpec:
     entry_point: str | None = None
     trial_unit: str = "trials"
     paper_score: float | None = None
+    evaluated: bool = True
 
     @property
     def head(self) -> str:
@@ -312,3 +316,8 @@ def env_spec(env_id: str) -> EnvSpec:
 def registered_env_ids() -> list[str]:
     """Ids of the envs that are built (have an entry point), in table order."""
     return [s.id for s in ENVS.values() if s.registered]
+
+
+def paper_env_specs() -> list[EnvSpec]:
+    """The rows of the paper's evaluation table (built or not), in table order."""
+    return [s for s in ENVS.values() if s.evaluated]
