@@ -250,6 +250,225 @@ def train_expert_cmd(
         console.print(f"Shipped the expert to {dest}/")
 
 
+def _dataset_roots(path: Path) -> dict[str, Path]:
+    """Dataset folders at ``path``: itself if it holds a manifest, else its subfolders that do."""
+    from crossformer_bench.data.format import MANIFEST, read_manifest
+
+    folders = (
+        [path]
+        if (path / MANIFEST).exists()
+        else sorted(p.parent for p in path.glob(f"*/{MANIFEST}"))
+    )
+    return {read_manifest(f)["dataset"]: f for f in folders}
+
+
+def _print_mixture(mixture, roots: dict[str, Path] | None = None) -> None:
+    from crossformer_bench.data.mixture import describe
+
+    rows, missing = describe(mixture)
+    table = Table(title=f"mixture {mixture.name}: what stands in for what")
+    for col in ("sim dataset", "embodiment", "stands in for", "paper weight %", "weight %"):
+        table.add_column(col, no_wrap=True)
+    for name, emb, paper, pw, w in rows:
+        here = "" if roots is None or name in roots else " (not generated)"
+        table.add_row(name + here, emb, paper, f"{pw:g}", f"{w:.2f}")
+    console.print(table)
+    zero_shot = [e.name for e in EMBODIMENTS.values() if e.zero_shot]
+    console.print(
+        f"No stand-in (weight renormalised away): {', '.join(missing)}.\n"
+        f"Zero-shot, never in a mixture: {', '.join(zero_shot)}."
+    )
+
+
+@app.command("generate")
+def generate_cmd(
+    dataset: Annotated[
+        str | None, typer.Argument(help="Dataset name (see `crossformer-bench data list`).")
+    ] = None,
+    mixture: Annotated[
+        str | None,
+        typer.Option(help="Generate every dataset of this mixture (e.g. crossformer_paper)."),
+    ] = None,
+    episodes: Annotated[
+        int | None,
+        typer.Option(min=1, help="Episodes per dataset; default the recipe's count for each."),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="Dataset folder (a mixture: one subfolder per dataset). Reruns resume."),
+    ] = None,
+    workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
+    noise: Annotated[float, typer.Option(min=0.0, help="Expert action-noise scale.")] = 0.1,
+    image_size: Annotated[int, typer.Option(min=8, help="Stored image size (pixels).")] = 64,
+    keep_failures: Annotated[
+        bool, typer.Option(help="Keep failed episodes too (default: successes only).")
+    ] = False,
+) -> None:
+    """Record datasets from the experts into HDF5 shards (resumable; see docs/DATASETS.md)."""
+    from crossformer_bench.data.datasets import get_dataset
+    from crossformer_bench.data.format import DatasetError
+    from crossformer_bench.data.generate import GenerateConfig, generate
+    from crossformer_bench.data.mixture import get_mixture
+
+    if (dataset is None) == (mixture is None):
+        raise typer.BadParameter("give a DATASET or --mixture, not both", param_hint="DATASET")
+    try:
+        if mixture is not None:
+            mix = get_mixture(mixture)
+            names = list(mix.weights)
+            root = out or Path("data") / mixture
+            targets = {n: root / n for n in names}
+            _print_mixture(mix)
+        else:
+            names = [get_dataset(dataset).name]
+            targets = {names[0]: out or Path("data") / names[0]}
+    except ValueError as e:
+        raise typer.BadParameter(str(e)) from None
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+    )
+    summary = Table(title="generated")
+    for col in ("dataset", "episodes", "frames", "success rate", "folder"):
+        summary.add_column(col, no_wrap=True)
+    with Progress(*columns, console=err_console) as bar:
+        for name, folder in targets.items():
+            n = episodes or get_dataset(name).episodes
+            cfg = GenerateConfig(
+                name, n, noise=noise, image_size=image_size, keep_failures=keep_failures
+            )
+            task = bar.add_task(name, total=n)
+            try:
+                m = generate(
+                    cfg,
+                    folder,
+                    workers=workers,
+                    progress=lambda done, total, t=task: bar.update(t, completed=done, total=total),
+                )
+            except DatasetError as e:
+                err_console.print(f"[red]error:[/] {e}")
+                raise typer.Exit(1) from None
+            rate = m["success_rate"]
+            summary.add_row(
+                name,
+                str(m["episodes"]),
+                str(m["frames"]),
+                f"{rate:.2f}" if rate else "-",
+                str(folder),
+            )
+    console.print(summary)
+
+
+data_app = typer.Typer(help="Inspect generated datasets.", no_args_is_help=True)
+app.add_typer(data_app, name="data")
+
+
+@data_app.command("list")
+def data_list_cmd() -> None:
+    """The datasets that can be generated, and the crossformer_paper mixture's weights."""
+    from crossformer_bench.data.datasets import DATASETS
+    from crossformer_bench.data.mixture import get_mixture
+
+    table = Table(title="datasets")
+    for col in ("dataset", "embodiment", "head", "stands in for", "recipe episodes", "envs"):
+        table.add_column(col)
+    for ds in DATASETS.values():
+        table.add_row(
+            ds.name,
+            ds.embodiment,
+            ds.head,
+            ds.paper_dataset,
+            str(ds.episodes),
+            ", ".join(ds.env_ids),
+        )
+    console.print(table)
+    _print_mixture(get_mixture("crossformer_paper"))
+
+
+@data_app.command("info")
+def data_info_cmd(
+    path: Annotated[
+        Path, typer.Argument(exists=True, help="A dataset folder or a mixture folder.")
+    ],
+    mixture: Annotated[
+        str, typer.Option(help="Mixture whose weights to show.")
+    ] = "crossformer_paper",
+) -> None:
+    """Datasets, episodes, frames, size, mixture weights and action/proprio statistics."""
+    from crossformer_bench.data.format import DatasetError, read_manifest, read_stats
+    from crossformer_bench.data.mixture import get_mixture
+
+    try:
+        roots = _dataset_roots(path)
+        if not roots:
+            raise DatasetError(f"{path}: no dataset (no manifest.json here or one level down)")
+        weights = get_mixture(mixture).weights
+        table = Table(title=f"datasets in {path}")
+        for col in (
+            "dataset",
+            "embodiment",
+            "stands in for",
+            "episodes",
+            "frames",
+            "shards",
+            "MB",
+            "success",
+            f"{mixture} %",
+        ):
+            table.add_column(col, no_wrap=True)
+        for name, root in roots.items():
+            m = read_manifest(root)
+            size = sum(f.stat().st_size for f in root.glob("shard_*.hdf5")) / 1e6
+            rate = m.get("success_rate")
+            table.add_row(
+                name,
+                m["embodiment"],
+                m["paper_dataset"],
+                str(m.get("episodes", 0)),
+                str(m.get("frames", 0)),
+                str(len(m["shards"])),
+                f"{size:.1f}",
+                f"{rate:.2f}" if rate else "-",
+                f"{100 * weights.get(name, 0.0):.2f}",
+            )
+        console.print(table)
+        for name, root in roots.items():
+            stats = read_stats(root)
+            st = Table(title=f"{name} statistics")
+            for col in ("key", "stat", "values"):
+                st.add_column(col)
+            for key, s in stats.items():
+                for stat in ("mean", "std", "min", "max", "p01", "p99"):
+                    st.add_row(key, stat, " ".join(f"{v:.3g}" for v in s[stat]))
+            console.print(st)
+    except DatasetError as e:
+        err_console.print(f"[red]error:[/] {e}")
+        raise typer.Exit(1) from None
+
+
+@app.command("view")
+def view_cmd(
+    path: Annotated[Path, typer.Argument(exists=True, help="A dataset folder.")],
+    episode: Annotated[int, typer.Option(min=0, help="Episode number (demo_N).")] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="The .rrd file; default <dataset>_demo_N.rrd.")
+    ] = None,
+) -> None:
+    """Write a rerun recording of one episode (open it with `rerun FILE.rrd`)."""
+    from crossformer_bench.data.format import DatasetError, read_manifest
+    from crossformer_bench.data.viewer import view_episode
+
+    try:
+        out = out or Path(f"{read_manifest(path)['dataset']}_demo_{episode}.rrd")
+        view_episode(path, episode, out)
+    except DatasetError as e:
+        err_console.print(f"[red]error:[/] {e}")
+        raise typer.Exit(1) from None
+    console.print(f"Wrote {out} (open it with: rerun {out})")
+
+
 @leaderboard_app.command("validate")
 def validate_cmd(
     files: Annotated[list[Path], typer.Argument(help="Submission CSV files.")],

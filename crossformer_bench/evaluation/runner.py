@@ -180,7 +180,7 @@ def _run_jobs(jobs: list[Job], workers: int):
         return
     ctx = multiprocessing.get_context("spawn")
     pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=_exit_with_parent
+        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=exit_with_parent
     )
     try:
         pending: set[Future] = {pool.submit(_worker_episode, job) for job in jobs}
@@ -192,7 +192,7 @@ def _run_jobs(jobs: list[Job], workers: int):
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _exit_with_parent() -> None:
+def exit_with_parent() -> None:
     """Worker initializer: end the worker when the parent process dies (a killed run); pool
     workers would otherwise wait for work forever."""
     parent = multiprocessing.parent_process()

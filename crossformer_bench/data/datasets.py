@@ -1,0 +1,90 @@
+"""The sim datasets, derived from the spec: one per trainable embodiment, over all its envs.
+
+Every embodiment of ``spec.EMBODIMENTS`` that names the paper dataset it stands in for and is not
+zero-shot gives a dataset recorded from every built env of that embodiment (evaluated or
+data-only), with the experts' noise. A new env joins its embodiment's dataset, and a new
+embodiment its own dataset, with no change here beyond the spec rows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+from crossformer_bench import spec
+
+# Episodes per dataset in the default recipe (``generate --mixture crossformer_paper``), and a
+# per-dataset episode cap on steps where the env's own limit is far longer than a demonstration
+# needs (Go1 runs 25 minutes in evaluation; a demonstration walks 20 s).
+DEFAULT_EPISODES = MappingProxyType(
+    {"WidowX": 400, "Franka": 160, "ALOHA": 80, "LoCoBot": 120, "Go1": 100}
+)
+FALLBACK_EPISODES = 120
+EPISODE_STEPS = MappingProxyType({"Go1": 400})
+DEFAULT_NOISE = 0.1
+IMAGE_SIZE = 64  # stored image resolution: enough to train on at CPU scale (DESIGN section 9)
+
+
+@dataclass(frozen=True)
+class DatasetSpec:
+    """A sim dataset: the embodiment, the env ids it records, the paper dataset it stands in for."""
+
+    name: str
+    embodiment: str
+    env_ids: tuple[str, ...]
+    paper_dataset: str
+    episodes: int
+    max_steps: int | None = None
+
+    @property
+    def head(self) -> str:
+        return spec.EMBODIMENTS[self.embodiment].head
+
+    @property
+    def proprio(self) -> str | None:
+        return spec.EMBODIMENTS[self.embodiment].proprio
+
+    @property
+    def control_hz(self) -> float:
+        return spec.EMBODIMENTS[self.embodiment].control_hz
+
+
+def dataset_name(embodiment: str) -> str:
+    return f"{embodiment.lower()}_sim"
+
+
+def _build() -> dict[str, DatasetSpec]:
+    out = {}
+    for emb in spec.EMBODIMENTS.values():
+        if emb.zero_shot or not emb.paper_dataset:
+            continue
+        ids = tuple(s.id for s in spec.ENVS.values() if s.embodiment == emb.name and s.registered)
+        if not ids:
+            continue
+        name = dataset_name(emb.name)
+        out[name] = DatasetSpec(
+            name,
+            emb.name,
+            ids,
+            emb.paper_dataset,
+            DEFAULT_EPISODES.get(emb.name, FALLBACK_EPISODES),
+            EPISODE_STEPS.get(emb.name),
+        )
+    return out
+
+
+DATASETS: MappingProxyType[str, DatasetSpec] = MappingProxyType(_build())
+
+
+def get_dataset(name: str) -> DatasetSpec:
+    """The dataset ``name``; an unknown name lists the valid ones, and a zero-shot embodiment
+    says why it has none."""
+    if name in DATASETS:
+        return DATASETS[name]
+    zero_shot = [dataset_name(e.name) for e in spec.EMBODIMENTS.values() if e.zero_shot]
+    if name in zero_shot:
+        raise ValueError(
+            f"{name!r}: this embodiment is zero-shot (as the Tello in the paper): no training data "
+            "is generated for it"
+        )
+    raise ValueError(f"unknown dataset {name!r}; valid datasets: {', '.join(DATASETS)}")

@@ -1,0 +1,129 @@
+"""Named mixtures of the sim datasets with sampling weights, after the paper's data mixture.
+
+``PAPER_MIXTURE`` is the paper's table (appendix A) as data. The ``crossformer_paper`` mixture
+gives each sim dataset the weight of the paper dataset it stands in for (split evenly when several
+sim datasets stand in for one, e.g. the ground robots for GNM), renormalised over the paper
+datasets that have a stand-in; ``describe`` says what stands in for what and what is missing.
+Zero-shot embodiments never enter a mixture.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+from types import MappingProxyType
+
+from crossformer_bench.data.datasets import DATASETS
+
+# The paper's training mixture (appendix A, table "CrossFormer Dataset Mixture"), in percent.
+PAPER_MIXTURE = MappingProxyType(
+    {
+        "Fractal": 17.0,
+        "Kuka": 2.2,
+        "BC-Z": 2.2,
+        "Stanford Hydra Dataset": 0.015,
+        "Language Table": 1.5,
+        "Taco Play": 1.2,
+        "Furniture Bench Dataset": 0.83,
+        "UTAustin Mutex": 0.76,
+        "Austin Sailor Dataset": 0.74,
+        "Roboturk": 0.79,
+        "Toto": 0.68,
+        "Austin Sirius Dataset": 0.59,
+        "Berkeley Autolab UR5": 0.41,
+        "IAMLab CMU Pickup Insert": 0.31,
+        "Viola": 0.32,
+        "Berkeley Fanuc Manipulation": 0.26,
+        "NYU Franka Play Dataset": 0.28,
+        "Jaco Play": 1.6,
+        "Berkeley Cable Routing": 0.089,
+        "Austin Buds Dataset": 0.072,
+        "CMU Stretch": 0.053,
+        "DLR EDAN Shared Control": 0.019,
+        "DROID": 0.022,
+        "Bridge": 17.0,
+        "GNM": 17.0,
+        "ALOHA-multi-task": 17.0,
+        "Go1-walk": 8.5,
+        "Franka-tabletop": 8.5,
+    }
+)
+
+
+@dataclass(frozen=True)
+class Mixture:
+    """Sampling weights (summing to 1) over sim dataset names."""
+
+    name: str
+    weights: MappingProxyType
+
+    def __post_init__(self):
+        total = sum(self.weights.values())
+        if not self.weights or abs(total - 1.0) > 1e-9:
+            raise ValueError(f"mixture {self.name!r}: weights must sum to 1, got {total}")
+
+
+def paper_mixture(datasets=None) -> Mixture:
+    """``crossformer_paper``: the paper's weights carried to the sim datasets that stand in."""
+    datasets = DATASETS if datasets is None else datasets
+    by_paper = defaultdict(list)
+    for ds in datasets.values():
+        if ds.paper_dataset not in PAPER_MIXTURE:
+            raise ValueError(
+                f"{ds.name}: stands in for {ds.paper_dataset!r}, not in the paper's mix"
+            )
+        by_paper[ds.paper_dataset].append(ds.name)
+    raw = {
+        name: PAPER_MIXTURE[paper] / len(names)
+        for paper, names in by_paper.items()
+        for name in names
+    }
+    total = sum(raw.values())
+    return Mixture("crossformer_paper", MappingProxyType({k: v / total for k, v in raw.items()}))
+
+
+def uniform_mixture(datasets=None) -> Mixture:
+    datasets = DATASETS if datasets is None else datasets
+    return Mixture("uniform", MappingProxyType({k: 1.0 / len(datasets) for k in datasets}))
+
+
+def get_mixture(name: str, datasets=None) -> Mixture:
+    """``crossformer_paper``, ``uniform``, or ``single:<dataset>`` (one dataset, the paper's
+    single-robot baseline)."""
+    datasets = DATASETS if datasets is None else datasets
+    if name == "crossformer_paper":
+        return paper_mixture(datasets)
+    if name == "uniform":
+        return uniform_mixture(datasets)
+    if name.startswith("single:"):
+        ds = name.removeprefix("single:")
+        if ds not in datasets:
+            raise ValueError(
+                f"unknown dataset {ds!r} in mixture {name!r}; valid: {', '.join(datasets)}"
+            )
+        return Mixture(name, MappingProxyType({ds: 1.0}))
+    raise ValueError(
+        f"unknown mixture {name!r}; valid: crossformer_paper, uniform, single:<dataset> with "
+        f"<dataset> one of {', '.join(datasets)}"
+    )
+
+
+def describe(
+    mixture: Mixture, datasets=None
+) -> tuple[list[tuple[str, str, str, float, float]], list[str]]:
+    """Rows (sim dataset, embodiment, paper dataset, paper weight %, sim weight %) and the paper
+    datasets with no stand-in."""
+    datasets = DATASETS if datasets is None else datasets
+    rows = [
+        (
+            name,
+            datasets[name].embodiment,
+            datasets[name].paper_dataset,
+            PAPER_MIXTURE.get(datasets[name].paper_dataset, 0.0),
+            100.0 * w,
+        )
+        for name, w in mixture.weights.items()
+    ]
+    present = {datasets[n].paper_dataset for n in mixture.weights}
+    missing = [p for p in PAPER_MIXTURE if p not in present]
+    return rows, missing

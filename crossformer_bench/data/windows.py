@@ -1,0 +1,225 @@
+"""Training windows: the samples the policies train on, drawn by mixture weight.
+
+``TrainingWindows`` indexes every frame of every dataset of a mixture; ``mixture_sampler`` is a
+``torch.utils.data.WeightedRandomSampler`` whose per-frame weights make each dataset come up in
+proportion to its mixture weight. A sample for frame ``t`` (the CrossFormer/Octo repo's layout):
+
+- ``observation``: every observation key of the mixture (the union over its embodiments),
+  ``window`` steps ending at ``t``; the first frame repeated before the episode's start, with
+  ``timestep_pad_mask`` False there; a key the embodiment lacks is zeros with its entry of
+  ``pad_mask_dict`` False. Proprio is normalised by the dataset's statistics.
+- ``task``: ``language_instruction`` and goal images keyed like the cameras, the goal being a
+  uniformly drawn future frame of the same episode (hindsight relabelling); when an episode has
+  both, one of them is masked at random (``task["pad_mask_dict"]``) so either can condition the
+  policy.
+- ``action``: for each window step, the head's action chunk (past the episode's end the last
+  action repeated), normalised by the dataset's statistics, padded to the largest chunk and action
+  dimension of the mixture; ``action_pad_mask`` marks the real entries.
+- ``head_mask``: one-hot over ``spec.HEADS``, and ``dataset`` the dataset's index.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.utils.data import Dataset, WeightedRandomSampler
+
+from crossformer_bench import spec
+from crossformer_bench.data.datasets import get_dataset
+from crossformer_bench.data.format import (
+    DatasetError,
+    open_shard,
+    read_manifest,
+    read_stats,
+    verify_shards,
+)
+from crossformer_bench.data.mixture import Mixture
+
+HEAD_NAMES = tuple(spec.HEADS)
+
+
+@dataclass
+class _Source:
+    """One dataset of the mixture: its episodes (shard file, demo name, length) and statistics."""
+
+    name: str
+    root: Path
+    embodiment: spec.EmbodimentSpec
+    episodes: list[tuple[str, str, int]]
+    stats: dict
+    frames: int
+
+
+def _load_source(name: str, root: Path, verify: bool) -> _Source:
+    manifest = read_manifest(root)
+    if manifest.get("dataset") != name:
+        raise DatasetError(f"{root}: holds dataset {manifest.get('dataset')!r}, not {name!r}")
+    if not manifest.get("complete"):
+        raise DatasetError(f"{root}: the dataset is not complete (rerun its generate command)")
+    if verify:
+        verify_shards(root, manifest)
+    episodes = []
+    for shard in manifest["shards"]:
+        with open_shard(root / shard["file"]) as f:
+            for demo, g in f["data"].items():
+                episodes.append((shard["file"], demo, int(g.attrs["num_samples"])))
+    emb = spec.EMBODIMENTS[get_dataset(name).embodiment]
+    return _Source(name, root, emb, episodes, read_stats(root), sum(e[2] for e in episodes))
+
+
+def _norm(stats: dict) -> tuple[np.ndarray, np.ndarray]:
+    mean = np.asarray(stats["mean"], dtype=np.float32)
+    std = np.asarray(stats["std"], dtype=np.float32)
+    return mean, np.where(std < 1e-6, 1.0, std).astype(np.float32)
+
+
+class TrainingWindows(Dataset):
+    """Every frame of the mixture's datasets, as training windows (see the module docstring).
+
+    ``roots`` maps each dataset of ``mixture`` to its folder. ``seed`` fixes the relabelling and
+    masking draws of each index, so a sample is the same in any worker. ``verify`` checks the
+    shards' checksums first.
+    """
+
+    def __init__(
+        self,
+        roots: dict[str, str | Path],
+        mixture: Mixture,
+        window: int = 5,
+        seed: int = 0,
+        verify: bool = True,
+    ):
+        if window < 1:
+            raise ValueError(f"window must be >= 1, got {window}")
+        missing = [n for n in mixture.weights if n not in roots]
+        if missing:
+            raise ValueError(f"mixture {mixture.name!r} needs datasets with no folder: {missing}")
+        self.mixture, self.window, self.seed = mixture, window, seed
+        self.sources = [_load_source(n, Path(roots[n]), verify) for n in mixture.weights]
+        self.weights = [mixture.weights[s.name] for s in self.sources]
+        heads = [spec.HEADS[s.embodiment.head] for s in self.sources]
+        self.chunk = max(h.chunk for h in heads)
+        self.action_dim = max(h.action_dim for h in heads)
+        self.image_keys = sorted({k for s in self.sources for k in s.embodiment.cameras})
+        self.proprio_keys = sorted({s.embodiment.proprio for s in self.sources} - {None})
+        self._index: list[tuple[int, int, int]] = []  # (source, episode, frame) of every frame
+        for si, s in enumerate(self.sources):
+            for ei, (_, _, n) in enumerate(s.episodes):
+                self._index.extend((si, ei, t) for t in range(n))
+        self._files: dict[str, object] = {}
+        self._pid = os.getpid()
+        self._image_shape: tuple[int, ...] | None = None
+
+    def __len__(self) -> int:
+        return len(self._index)
+
+    def frame_weights(self) -> torch.Tensor:
+        """Per-frame sampling weights: each dataset's mixture weight spread over its frames."""
+        per_source = [w / s.frames for w, s in zip(self.weights, self.sources, strict=True)]
+        return torch.tensor([per_source[si] for si, _, _ in self._index], dtype=torch.double)
+
+    def _group(self, si: int, ei: int):
+        if os.getpid() != self._pid:  # a DataLoader worker: h5py handles do not survive a fork
+            self._files, self._pid = {}, os.getpid()
+        s = self.sources[si]
+        file, demo, _ = s.episodes[ei]
+        path = str(s.root / file)
+        if path not in self._files:
+            self._files[path] = open_shard(path)
+        return self._files[path]["data"][demo]
+
+    def _image_zeros(self, n: int) -> np.ndarray:
+        if self._image_shape is None:
+            for si, s in enumerate(self.sources):
+                if s.embodiment.cameras:
+                    self._image_shape = self._group(si, 0)["obs"][s.embodiment.cameras[0]].shape[1:]
+                    break
+        return np.zeros((n, *(self._image_shape or (1, 1, 3))), dtype=np.uint8)
+
+    def __getitem__(self, index: int) -> dict:
+        si, ei, t = self._index[index]
+        s = self.sources[si]
+        rng = np.random.default_rng((self.seed, index))
+        try:
+            g = self._group(si, ei)
+            return self._sample(s, si, g, t, rng)
+        except (OSError, KeyError) as e:
+            file, demo, _ = s.episodes[ei]
+            raise DatasetError(f"{s.root / file}: cannot read {demo} ({e})") from None
+
+    def _sample(self, s: _Source, si: int, g, t: int, rng: np.random.Generator) -> dict:
+        n = int(g.attrs["num_samples"])
+        w = self.window
+        steps = np.arange(t - w + 1, t + 1)
+        pad = steps >= 0
+        frames = np.clip(steps, 0, None)
+        emb = s.embodiment
+        head = spec.HEADS[emb.head]
+
+        obs, obs_mask = {}, {}
+        for k in self.image_keys:
+            if k in emb.cameras:
+                lo = int(frames[0])
+                block = g["obs"][k][lo : t + 1]
+                obs[k] = block[frames - lo]
+            else:
+                obs[k] = self._image_zeros(w)
+            obs_mask[k] = np.full(w, k in emb.cameras)
+        for k in self.proprio_keys:
+            dim = spec.PROPRIO_DIMS[k]
+            if k == emb.proprio:
+                mean, std = _norm(s.stats[k])
+                obs[k] = ((g["obs"][k][()][frames] - mean) / std).astype(np.float32)
+            else:
+                obs[k] = np.zeros((w, dim), dtype=np.float32)
+            obs_mask[k] = np.full(w, k == emb.proprio)
+        obs["timestep_pad_mask"] = pad
+        obs["pad_mask_dict"] = obs_mask
+
+        goal_t = int(rng.integers(t, n))
+        task, task_mask = {}, {}
+        for k in self.image_keys:
+            task[k] = g["obs"][k][goal_t] if k in emb.cameras else self._image_zeros(1)[0]
+            task_mask[k] = k in emb.cameras
+        language = str(g.attrs.get("language_instruction", ""))
+        task["language_instruction"] = language
+        task_mask["language_instruction"] = bool(language)
+        has_goal = any(task_mask[k] for k in self.image_keys)
+        if language and has_goal:
+            drop_language = bool(rng.integers(2))
+            task_mask["language_instruction"] = not drop_language
+            for k in emb.cameras:
+                task_mask[k] = drop_language
+        task["pad_mask_dict"] = task_mask
+
+        actions = g["actions"][()]
+        mean, std = _norm(s.stats["actions"])
+        actions = (actions - mean) / std
+        a = np.zeros((w, self.chunk, self.action_dim), dtype=np.float32)
+        mask = np.zeros((w, self.chunk, self.action_dim), dtype=bool)
+        for i, f in enumerate(frames):
+            idx = np.arange(f, f + head.chunk)
+            real = idx < n
+            a[i, : head.chunk, : head.action_dim] = actions[np.minimum(idx, n - 1)]
+            mask[i, : head.chunk, : head.action_dim] = (real & pad[i])[:, None]
+        head_mask = np.array([h == emb.head for h in HEAD_NAMES])
+        return {
+            "observation": obs,
+            "task": task,
+            "action": a,
+            "action_pad_mask": mask,
+            "head_mask": head_mask,
+            "dataset": si,
+        }
+
+
+def mixture_sampler(
+    windows: TrainingWindows, num_samples: int, seed: int = 0
+) -> WeightedRandomSampler:
+    """Draws ``num_samples`` frame indices with replacement, datasets in mixture proportion."""
+    generator = torch.Generator().manual_seed(seed)
+    return WeightedRandomSampler(windows.frame_weights(), num_samples, True, generator=generator)
