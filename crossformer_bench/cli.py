@@ -128,6 +128,10 @@ def evaluate_cmd(
     name: Annotated[
         str | None, typer.Option(help="Submission name in submission.csv; default the --out name.")
     ] = None,
+    record: Annotated[
+        Path | None,
+        typer.Option(help="Write a rerun recording (.rrd) of each episode into this folder."),
+    ] = None,
     env_ids: Annotated[
         list[str] | None,
         typer.Argument(
@@ -189,6 +193,7 @@ def evaluate_cmd(
                 out,
                 workers=workers,
                 progress=lambda done, total: bar.update(task, completed=done, total=total),
+                record=record,
             )
         except (RunConfigMismatch, EpisodeLogError) as e:
             err_console.print(f"[red]error:[/] {e}")
@@ -303,6 +308,7 @@ def generate_cmd(
     keep_failures: Annotated[
         bool, typer.Option(help="Keep failed episodes too (default: successes only).")
     ] = False,
+    shard_episodes: Annotated[int, typer.Option(min=1, help="Episodes per shard file.")] = 10,
 ) -> None:
     """Record datasets from the experts into HDF5 shards (resumable; see docs/DATASETS.md)."""
     from crossformer_bench.data.datasets import get_dataset
@@ -337,7 +343,12 @@ def generate_cmd(
         for name, folder in targets.items():
             n = episodes or get_dataset(name).episodes
             cfg = GenerateConfig(
-                name, n, noise=noise, image_size=image_size, keep_failures=keep_failures
+                name,
+                n,
+                noise=noise,
+                image_size=image_size,
+                keep_failures=keep_failures,
+                shard_episodes=shard_episodes,
             )
             task = bar.add_task(name, total=n)
             try:

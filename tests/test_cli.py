@@ -118,3 +118,25 @@ def test_suite_takes_several_ids_after_one_option(args):
     result = _run("evaluate", "--policy", "random", *args)
     assert result.exit_code != 0
     assert "unknown env id 'CrossFormer/Nope-v0'" in result.output
+
+
+def test_evaluate_record_writes_a_rerun_recording_per_episode(monkeypatch, tmp_path):
+    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    rec = tmp_path / "rrd"
+    args = ["evaluate", "--policy", "scripted", "--suite", TOY_ID, "--out", str(tmp_path / "o")]
+    result = _run(*args, "--image-size", "8", "--trials", "2", "--record", str(rec))
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in rec.iterdir()) == [
+        f"{TOY_ID.split('/')[-1]}_seed{s}.rrd" for s in (0, 1)
+    ]
+
+
+def test_data_commands_list_info_and_errors(tmp_path):
+    result = _run("data", "list")
+    assert result.exit_code == 0 and "crossformer_paper" in result.output
+    assert "Zero-shot, never in a mixture: Tello" in result.output
+    result = _run("data", "info", str(tmp_path))
+    assert result.exit_code == 1 and "no dataset" in result.output
+    result = _run("generate", "nope", "--episodes", "1", "--out", str(tmp_path / "x"))
+    assert result.exit_code != 0 and "unknown dataset 'nope'" in result.output
+    assert "Traceback" not in result.output

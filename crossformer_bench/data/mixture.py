@@ -62,6 +62,14 @@ class Mixture:
         if not self.weights or abs(total - 1.0) > 1e-9:
             raise ValueError(f"mixture {self.name!r}: weights must sum to 1, got {total}")
 
+    def restricted(self, names) -> Mixture:
+        """The mixture over those of its datasets in ``names``, renormalised."""
+        kept = {k: v for k, v in self.weights.items() if k in set(names)}
+        if not kept:
+            raise ValueError(f"mixture {self.name!r}: none of its datasets among {sorted(names)}")
+        total = sum(kept.values())
+        return Mixture(self.name, MappingProxyType({k: v / total for k, v in kept.items()}))
+
 
 def paper_mixture(datasets=None) -> Mixture:
     """``crossformer_paper``: the paper's weights carried to the sim datasets that stand in."""

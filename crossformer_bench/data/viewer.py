@@ -56,6 +56,11 @@ class Recorder:
         if action is not None:
             self.rec.log("action", rr.Scalars(np.asarray(action, dtype=np.float64).ravel()))
         for k, v in info.items():
+            if (
+                not isinstance(v, int | float | np.ndarray | np.number)
+                or np.asarray(v).dtype.kind not in "biuf"
+            ):
+                continue  # text, dicts (episode metrics) and the task are not series
             v = np.asarray(v, dtype=np.float64)
             if k == "pose":
                 self._path2d.append(v[:2])

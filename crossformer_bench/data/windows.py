@@ -111,6 +111,7 @@ class TrainingWindows(Dataset):
             for ei, (_, _, n) in enumerate(s.episodes):
                 self._index.extend((si, ei, t) for t in range(n))
         self._files: dict[str, object] = {}
+        self._cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray | None]] = {}
         self._pid = os.getpid()
         self._image_shape: tuple[int, ...] | None = None
 
@@ -146,12 +147,25 @@ class TrainingWindows(Dataset):
         rng = np.random.default_rng((self.seed, index))
         try:
             g = self._group(si, ei)
-            return self._sample(s, si, g, t, rng)
+            return self._sample(s, si, ei, g, t, rng)
         except (OSError, KeyError) as e:
             file, demo, _ = s.episodes[ei]
             raise DatasetError(f"{s.root / file}: cannot read {demo} ({e})") from None
 
-    def _sample(self, s: _Source, si: int, g, t: int, rng: np.random.Generator) -> dict:
+    def _vectors(self, s: _Source, si: int, ei: int, g) -> tuple[np.ndarray, np.ndarray | None]:
+        """The episode's normalised actions and proprio, read once and kept (they are small)."""
+        key = (si, ei)
+        if key not in self._cache:
+            mean, std = _norm(s.stats["actions"])
+            actions = ((g["actions"][()] - mean) / std).astype(np.float32)
+            proprio = None
+            if s.embodiment.proprio:
+                pm, ps = _norm(s.stats[s.embodiment.proprio])
+                proprio = ((g["obs"][s.embodiment.proprio][()] - pm) / ps).astype(np.float32)
+            self._cache[key] = (actions, proprio)
+        return self._cache[key]
+
+    def _sample(self, s: _Source, si: int, ei: int, g, t: int, rng: np.random.Generator) -> dict:
         n = int(g.attrs["num_samples"])
         w = self.window
         steps = np.arange(t - w + 1, t + 1)
@@ -160,6 +174,7 @@ class TrainingWindows(Dataset):
         emb = s.embodiment
         head = spec.HEADS[emb.head]
 
+        actions, proprio = self._vectors(s, si, ei, g)
         obs, obs_mask = {}, {}
         for k in self.image_keys:
             if k in emb.cameras:
@@ -172,8 +187,7 @@ class TrainingWindows(Dataset):
         for k in self.proprio_keys:
             dim = spec.PROPRIO_DIMS[k]
             if k == emb.proprio:
-                mean, std = _norm(s.stats[k])
-                obs[k] = ((g["obs"][k][()][frames] - mean) / std).astype(np.float32)
+                obs[k] = proprio[frames]
             else:
                 obs[k] = np.zeros((w, dim), dtype=np.float32)
             obs_mask[k] = np.full(w, k == emb.proprio)
@@ -196,9 +210,6 @@ class TrainingWindows(Dataset):
                 task_mask[k] = drop_language
         task["pad_mask_dict"] = task_mask
 
-        actions = g["actions"][()]
-        mean, std = _norm(s.stats["actions"])
-        actions = (actions - mean) / std
         a = np.zeros((w, self.chunk, self.action_dim), dtype=np.float32)
         mask = np.zeros((w, self.chunk, self.action_dim), dtype=bool)
         for i, f in enumerate(frames):
@@ -223,3 +234,17 @@ def mixture_sampler(
     """Draws ``num_samples`` frame indices with replacement, datasets in mixture proportion."""
     generator = torch.Generator().manual_seed(seed)
     return WeightedRandomSampler(windows.frame_weights(), num_samples, True, generator=generator)
+
+
+def collate_windows(samples: list[dict]) -> dict:
+    """Batch samples: arrays stacked with numpy then wrapped as tensors, strings kept as lists.
+
+    ``default_collate`` stacks each uint8 image window with ``torch.stack``, which on this CPU
+    was 50 to 150 times slower than ``np.stack`` (measured in ``bench/loader_speed.py``).
+    """
+    first = samples[0]
+    if isinstance(first, dict):
+        return {k: collate_windows([s[k] for s in samples]) for k in first}
+    if isinstance(first, str):
+        return list(samples)
+    return torch.from_numpy(np.stack([np.asarray(s) for s in samples]))

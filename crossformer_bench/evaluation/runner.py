@@ -62,6 +62,7 @@ class Job:
     spec: EnvSpec
     seed: int
     config: RunConfig
+    record: str | None = None  # folder for a rerun recording of the episode, if asked
 
 
 def plan(
@@ -131,13 +132,15 @@ def evaluate(
     *,
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    record: str | Path | None = None,
 ) -> list[dict[str, Any]]:
     """Run every episode of ``plan(specs, protocol, config.trials)`` not yet in ``out_dir``.
 
     ``specs`` are spec rows (the CLI passes rows of ``spec.ENVS``; tests pass rows of a test-only
     env, whose ``entry_point`` the workers register). ``progress(done, total)`` is called once
     before the first new episode and after each one. The policy gets ``checkpoint=`` when the
-    config names one. Returns the planned episodes (old and new) in plan order.
+    config names one. ``record`` names a folder for a rerun recording (``.rrd``) of each new
+    episode. Returns the planned episodes (old and new) in plan order.
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
@@ -151,7 +154,8 @@ def evaluate(
     check_config(out_dir, config)
     log = out_dir / EPISODES_FILE
     done = {(e["env_id"], e["seed"]): e for e in load_episodes(log)}
-    jobs = [Job(spec, seed, config) for spec, seed in pairs if (spec.id, seed) not in done]
+    rec = None if record is None else str(record)
+    jobs = [Job(spec, seed, config, rec) for spec, seed in pairs if (spec.id, seed) not in done]
     total, count = len(pairs), len(pairs) - len(jobs)
     if progress:
         progress(count, total)
@@ -237,10 +241,17 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
     start = time.perf_counter()
     obs, info = env.reset(seed=job.seed)
     executor.reset(info["task"], seed=job.seed)
+    recorder = _recorder(job, info) if job.record else None
     steps, terminated, truncated = 0, False, False
     while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(executor(obs))
+        action = executor(obs)
+        if recorder:
+            recorder.step(steps, obs, action, info)
+        obs, _, terminated, truncated, info = env.step(action)
         steps += 1
+    if recorder:
+        recorder.step(steps, obs, None, info)
+        recorder.close()
     partial = info.get("partial_success")
     return {
         "env_id": spec.id,
@@ -256,6 +267,22 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         "clipped_steps": executor.clipped,
         "metrics": _jsonable(info.get("episode_metrics", {})),
     }
+
+
+def _recorder(job: Job, info: dict[str, Any]):
+    """A rerun recorder for the episode: ``<record>/<env>_seed<seed>.rrd``."""
+    from crossformer_bench.data.viewer import Recorder
+
+    task = info["task"]
+    name = f"{job.spec.id.split('/')[-1]}_seed{job.seed}"
+    rec = Recorder(
+        Path(job.record) / f"{name}.rrd",
+        name,
+        str(task.get("language_instruction", "")),
+        {"env_id": job.spec.id, "seed": job.seed, "policy": job.config.policy},
+    )
+    rec.task_images({k: v for k, v in task.items() if hasattr(v, "ndim")})
+    return rec
 
 
 def _jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
