@@ -1,4 +1,5 @@
-"""Atomic file writes: a reader (or a killed writer) never sees a half-written file."""
+"""File helpers: atomic writes (a reader or a killed writer never sees a half-written file) and
+the check that a rerun uses the configuration stored in its folder."""
 
 from __future__ import annotations
 
@@ -27,3 +28,11 @@ def atomic_write(path: str | os.PathLike, data: str | bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def config_diff(found: dict, wanted: dict) -> list[str]:
+    """The entries of ``wanted`` that a stored configuration ``found`` disagrees with, each as
+    ``"key: <stored> there, <wanted> now"`` (a rerun that would mix two configurations)."""
+    return [
+        f"{k}: {found.get(k)!r} there, {v!r} now" for k, v in wanted.items() if found.get(k) != v
+    ]

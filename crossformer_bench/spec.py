@@ -85,6 +85,11 @@ EMBODIMENTS: MappingProxyType[str, EmbodimentSpec] = MappingProxyType(
             EmbodimentSpec("LoCoBot", "nav", 4.0, (IMAGE_NAV,), None, "GNM"),
             EmbodimentSpec("Go1", "quadruped", 20.0, (), PROPRIO_QUADRUPED, "Go1-walk"),
             EmbodimentSpec("Tello", "nav", 4.0, (IMAGE_NAV,), None, "", zero_shot=True),
+            # Data-only stand-ins for more of the paper's training embodiments.
+            EmbodimentSpec("Husky", "nav", 4.0, (IMAGE_NAV,), None, "GNM"),
+            EmbodimentSpec("Racecar", "nav", 4.0, (IMAGE_NAV,), None, "GNM"),
+            EmbodimentSpec("Kuka", "single_arm", 10.0, (IMAGE_PRIMARY,), None, "Kuka"),
+            EmbodimentSpec("xArm6", "single_arm", 3.0, (IMAGE_PRIMARY,), None, "Fractal"),
         )
     }
 )
@@ -141,6 +146,10 @@ _FRANKA = "crossformer_bench.envs.franka"
 _ALOHA = "crossformer_bench.envs.aloha"
 _LOCOBOT = "crossformer_bench.envs.locobot"
 _TELLO = "crossformer_bench.envs.tello"
+_HUSKY = "crossformer_bench.envs.husky"
+_RACECAR = "crossformer_bench.envs.racecar"
+_KUKA = "crossformer_bench.envs.kuka"
+_XARM = "crossformer_bench.envs.xarm"
 
 # ``paper_score`` is CrossFormer's score in the paper's detailed results table, for reference.
 ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
@@ -294,6 +303,51 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 f"{_TELLO}.cornering:TelloCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.82,
+            ),
+            # Data-only rows (evaluated=False): sim stand-ins for more training embodiments.
+            EnvSpec(
+                "CrossFormer/Husky-Navigation-v0",
+                "Husky",
+                "navigation",
+                TOPOLOGICAL_MAP,
+                10,
+                SUBGOAL_FRACTION,
+                250,
+                f"{_HUSKY}.navigation:HuskyNavigationEnv",
+                evaluated=False,
+            ),
+            EnvSpec(
+                "CrossFormer/Racecar-Navigation-v0",
+                "Racecar",
+                "navigation",
+                TOPOLOGICAL_MAP,
+                10,
+                SUBGOAL_FRACTION,
+                250,
+                f"{_RACECAR}.navigation:RacecarNavigationEnv",
+                evaluated=False,
+            ),
+            EnvSpec(
+                "CrossFormer/Kuka-PickPlace-v0",
+                "Kuka",
+                "put the object in the bin",
+                LANGUAGE,
+                10,
+                SUCCESS,
+                100,
+                f"{_KUKA}.pick_place:KukaPickPlaceEnv",
+                evaluated=False,
+            ),
+            EnvSpec(
+                "CrossFormer/XArm-MoveNear-v0",
+                "xArm6",
+                "move the object near the other object",
+                LANGUAGE,
+                10,
+                SUCCESS,
+                60,
+                f"{_XARM}.move_near:XArmMoveNearEnv",
+                evaluated=False,
             ),
         )
     }

@@ -37,7 +37,7 @@ from crossformer_bench.data.format import (
     write_manifest,
     write_shard,
 )
-from crossformer_bench.fileio import atomic_write
+from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.policies import ChunkExecutor
 from crossformer_bench.policies.scripted import ScriptedPolicy
 from crossformer_bench.spec import EMBODIMENTS, LANGUAGE_INSTRUCTION
@@ -187,9 +187,7 @@ def _check_resume(out: Path, config: GenerateConfig) -> dict[str, Any] | None:
     manifest = read_manifest(out)
     found = manifest.get("generator", {}).get("args", {})
     wanted = asdict(config)
-    diff = [
-        f"{k}: {found.get(k)!r} there, {v!r} now" for k, v in wanted.items() if found.get(k) != v
-    ]
+    diff = config_diff(found, wanted)
     if diff:
         raise GeneratorConfigMismatch(
             f"{out / MANIFEST} was generated with other arguments ({'; '.join(diff)}); use another "

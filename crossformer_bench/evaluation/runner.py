@@ -23,7 +23,7 @@ import gymnasium as gym
 
 from crossformer_bench import __version__
 from crossformer_bench.evaluation.protocol import Protocol, get_protocol
-from crossformer_bench.fileio import atomic_write
+from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.policies import ChunkExecutor, make_policy
 from crossformer_bench.spec import EnvSpec
 
@@ -85,9 +85,7 @@ def check_config(out_dir: Path, config: RunConfig) -> None:
         atomic_write(path, json.dumps(wanted, indent=2) + "\n")
         return
     found = json.loads(path.read_text())
-    diff = [
-        f"{k}: {found.get(k)!r} there, {v!r} now" for k, v in wanted.items() if found.get(k) != v
-    ]
+    diff = config_diff(found, wanted)
     if diff:
         raise RunConfigMismatch(
             f"{path} was written by a different run ({'; '.join(diff)}); episodes of different "
