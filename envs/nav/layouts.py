@@ -152,3 +152,87 @@ TELLO_LOCATIONS: tuple[Location, ...] = (
         wall_height=2.6,
     ),
 )
+
+
+def rounded(points: tuple[tuple[float, float], ...], radius: float, step: float = 0.25):
+    """The polyline ``points`` with every corner replaced by a circular arc of ``radius`` (m)
+    tangent to both segments, sampled about every ``step`` m: a route a car-like robot with a
+    minimum turning radius below ``radius`` can follow."""
+    p = np.asarray(points, dtype=float)
+    out = [p[0]]
+    for i in range(1, len(p) - 1):
+        a, b = p[i - 1] - p[i], p[i + 1] - p[i]
+        ua, ub = a / np.linalg.norm(a), b / np.linalg.norm(b)
+        half = np.arccos(np.clip(ua @ ub, -1.0, 1.0)) / 2  # half the angle between the segments
+        t = radius / np.tan(half)  # the arc's tangent points lie this far from the corner
+        start, end = p[i] + t * ua, p[i] + t * ub
+        bis = (ua + ub) / np.linalg.norm(ua + ub)
+        centre = p[i] + bis * radius / np.sin(half)
+        a0 = np.arctan2(*(start - centre)[::-1])
+        a1 = np.arctan2(*(end - centre)[::-1])
+        sweep = (a1 - a0 + np.pi) % (2 * np.pi) - np.pi
+        n = max(2, int(np.ceil(abs(sweep) * radius / step)) + 1)
+        for s in np.linspace(0.0, 1.0, n):
+            ang = a0 + s * sweep
+            out.append(centre + radius * np.array([np.cos(ang), np.sin(ang)]))
+    out.append(p[-1])
+    return tuple((round(float(x), 4), round(float(y), 4)) for x, y in out)
+
+
+_ROCK = (0.35, 0.3)
+
+# Husky (a GNM stand-in): outdoor-ish paths, 3.2 to 3.6 m wide between low hedges, with rocks
+# and crates beside the track.
+HUSKY_LOCATIONS: tuple[Location, ...] = (
+    Location(
+        "park path with rocks",
+        ((0.0, 0.0), (14.0, 0.0), (24.0, 5.0)),
+        3.6,
+        route=(
+            (0.0, 0.0),
+            (3.5, 0.0),
+            (5.5, 0.8),
+            (8.0, 0.8),
+            (10.0, 0.0),
+            (14.0, 0.0),
+            (18.0, 2.0),
+            (23.0, 4.5),
+        ),
+        obstacles=(
+            Obstacle((6.8, -0.75), _ROCK, kind="cylinder", rgba=(0.45, 0.43, 0.4, 1)),
+            Obstacle((16.0, -0.3), (0.3, 0.3, 0.3), yaw=0.4, rgba=(0.55, 0.4, 0.2, 1)),
+        ),
+        wall_height=0.9,
+    ),
+    Location(
+        "farm track, two bends",
+        ((0.0, 0.0), (10.0, 0.0), (10.0, -9.0), (18.0, -9.0)),
+        3.2,
+        route=((0.0, 0.0), (10.0, 0.0), (10.0, -9.0), (17.0, -9.0)),
+        obstacles=(
+            Obstacle((5.0, 1.1), _ROCK, kind="cylinder", rgba=(0.4, 0.38, 0.36, 1)),
+            Obstacle((14.0, -10.1), (0.3, 0.3, 0.3), yaw=0.7, rgba=(0.5, 0.35, 0.2, 1)),
+        ),
+        wall_height=0.9,
+    ),
+)
+
+# MIT racecar (a GNM stand-in): 3 m wide track and corridor whose routes turn on 2 m arcs, more
+# than twice the car's 0.92 m minimum turning radius.
+RACECAR_TURN_RADIUS = 2.0
+RACECAR_LOCATIONS: tuple[Location, ...] = (
+    Location(
+        "indoor track, left turn",
+        ((0.0, 0.0), (14.0, 0.0), (14.0, 13.0)),
+        3.0,
+        route=rounded(((0.0, 0.0), (14.0, 0.0), (14.0, 12.0)), RACECAR_TURN_RADIUS),
+        wall_height=0.6,
+    ),
+    Location(
+        "basement corridor, S-bend",
+        ((0.0, 0.0), (9.0, 0.0), (9.0, 9.0), (18.0, 9.0)),
+        3.0,
+        route=rounded(((0.0, 0.0), (9.0, 0.0), (9.0, 9.0), (17.0, 9.0)), RACECAR_TURN_RADIUS),
+        wall_height=0.6,
+    ),
+)

@@ -1,0 +1,1 @@
+"""UFACTORY xArm 6 (a stand-in for the paper's "Fractal" Google Robot data, data only)."""
