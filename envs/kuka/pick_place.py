@@ -84,7 +84,7 @@ class KukaPickPlaceEnv(ArmTabletopEnv):
     positions (rejection-sampled apart, all within reach) and yaws, settled for 0.3 s.
 
     ## Episode End
-    Terminates on success; truncates at the time limit (100 steps, 10 s) or when physics
+    Terminates on success; truncates at the time limit (80 steps, 8 s) or when physics
     diverges (``info["diverged"]``).
 
     ## Info

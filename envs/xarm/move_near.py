@@ -82,7 +82,7 @@ class XArmMoveNearEnv(ArmTabletopEnv):
     (at least 16 cm apart, all within reach) and yaws, settled for 0.3 s.
 
     ## Episode End
-    Terminates on success; truncates at the time limit (60 steps, 20 s) or when physics
+    Terminates on success; truncates at the time limit (50 steps, about 17 s) or when physics
     diverges (``info["diverged"]``).
 
     ## Info
