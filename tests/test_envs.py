@@ -14,11 +14,15 @@ from crossformer_bench import spec
 from crossformer_bench.policies import make_policy
 
 BUILT = spec.registered_env_ids()
+# Envs whose episode is long (Go1: 25 simulated minutes) run a short one in these generic tests.
+SHORT_EPISODE_STEPS = {"CrossFormer/Go1-Walk-v0": 400}
 
 
 @pytest.fixture(scope="module", params=BUILT)
 def env(request):
-    e = gym.make(request.param, image_size=48)
+    e = gym.make(
+        request.param, image_size=48, max_episode_steps=SHORT_EPISODE_STEPS.get(request.param)
+    )
     yield e
     e.close()
 
@@ -70,7 +74,7 @@ def test_same_seed_same_episode_across_processes(env_id):
 def test_seeds_randomise_the_scene(env):
     a, _ = env.reset(seed=1)
     b, _ = env.reset(seed=2)
-    key = next(k for k in a if k.startswith("image_"))
+    key = next((k for k in a if k.startswith("image_")), next(iter(a)))  # proprio-only: Go1
     assert not np.array_equal(a[key], b[key])
 
 
@@ -95,7 +99,9 @@ def test_bad_actions_raise_value_error(env, make_bad, message):
 def test_divergence_truncates_with_reason(env):
     env.reset(seed=0)
     env.unwrapped.data.qvel[:] = 1e12
-    _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    space = env.action_space  # zeros, or the nearest valid action (Go1's knees never reach 0)
+    action = np.clip(np.zeros(space.shape), space.low, space.high).astype(np.float32)
+    _, _, terminated, truncated, info = env.step(action)
     assert truncated and not terminated
     assert "diverged" in info and info["is_success"] is False
 

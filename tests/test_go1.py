@@ -191,15 +191,16 @@ def test_normalized_score_on_a_hand_made_reference():
     env = _make(400)
     u = env.unwrapped
     env.reset(seed=0)
-    u._reference = ExpertReference(0, u.start_snapshot, curve=[2.0, 4.0, 6.0], total=1000.0)
+    u._reference = ExpertReference(0, u.start_snapshot, curve=[2.0, 4.0, 6.0])
     _, r1, *_, info = env.step(robot.STANDING_POSE.astype(np.float32))
     assert info["score"] == pytest.approx(r1 / 2.0)
     _, r2, *_, info = env.step(robot.STANDING_POSE.astype(np.float32))
     assert info["score"] == pytest.approx((r1 + r2) / 4.0)
     assert info["episode_metrics"]["expert_reward"] == 4.0
-    u.data.qpos[2] = 0.05  # a fall: measured against the expert's whole run (30000 steps)
+    u.data.qpos[2] = 0.05  # a fall: per step of the whole run (30000) over the expert's rate
     _, r3, terminated, _, info = env.step(robot.STANDING_POSE.astype(np.float32))
-    assert terminated and info["score"] == pytest.approx((r1 + r2 + r3) / 1000.0)
+    assert terminated and info["score"] == pytest.approx(((r1 + r2 + r3) / 30000) / (6.0 / 3))
+    assert info["episode_metrics"]["expert_reward"] == pytest.approx(6.0 * 30000 / 3)
     env.close()
 
 
@@ -272,3 +273,20 @@ def test_training_runs_checkpoints_and_resumes(tmp_path):
     assert (out / "latest.zip").exists() and (out / "learning_curve.png").exists()
     train(minutes=0.05, out=tmp_path, n_envs=2, resume=True, progress=False)
     assert len((out / "learning_curve.csv").read_text().splitlines()) > len(rows)
+
+
+def test_train_expert_command_names_the_valid_experts():
+    from typer.testing import CliRunner
+
+    from crossformer_bench.cli import app
+
+    result = CliRunner().invoke(app, ["train-expert", "dog", "--minutes", "1"])
+    assert result.exit_code != 0 and "go1" in result.output
+    result = CliRunner().invoke(app, ["train-expert", "--help"])
+    assert result.exit_code == 0 and "--resume" in result.output
+
+
+def test_expert_policy_alias_is_the_scripted_policy():
+    from crossformer_bench.policies import POLICIES
+
+    assert POLICIES["expert"] is POLICIES["scripted"]

@@ -1,13 +1,14 @@
 """The RL expert's reference rewards behind the Go1 normalised score.
 
 The score of a Go1 episode is its accumulated reward over the expert's from the same start state
-(the same seed) over the same number of steps (after a fall: over the whole 30000-step run).
-``assets/go1_expert/reference.json`` ships, per protocol seed, the digest of the start state, the
-expert's total over the full run and, for the paper seed 0, its cumulative reward after every
-step (float64, base64, so the expert's own score is exactly 1.0). Entries are used only when the
-start-state digest, the reward version and the policy file's sha256 all match; otherwise, and for
-any other seed, a private env rolls the expert out from the same start, alongside the episode (as
-far as the episode has got), and the curve is cached in memory for the process.
+(the same seed) over the same number of steps (after a fall, the expert's reward rate on those
+steps extended to the whole run; see ``Go1WalkEnv``). ``assets/go1_expert/reference.json``
+records, per checked seed, the digest of the start state and the expert's full 30000-step run
+(total reward, speed, distance, whether it fell) and, for the paper seed 0, its cumulative reward
+after every step (float64, base64, so the expert's own score is exactly 1.0). Entries are used
+only when the start-state digest, the reward version and the policy file's sha256 all match;
+otherwise, and for any other seed, a private env rolls the expert out from the same start,
+alongside the episode (as far as the episode has got), and the curve is cached in memory.
 """
 
 from __future__ import annotations
@@ -173,9 +174,13 @@ def expert_rollout(seed: int, steps: int = HORIZON) -> dict:
 
 
 def write_reference(
-    directory: Path | str = EXPERT_DIR, seeds: Iterable[int] = (0,), curves_for=(0,)
+    directory: Path | str = EXPERT_DIR,
+    seeds: Iterable[int] = (0,),
+    curves_for=(0,),
+    workers: int = 1,
 ) -> Path:
-    """Roll the expert out on ``seeds`` (full runs) and write ``reference.json``."""
+    """Roll the expert out on ``seeds`` (full runs, in ``workers`` processes) and write
+    ``reference.json``; the cumulative curve is kept for the seeds in ``curves_for``."""
     from crossformer_bench.envs.go1.walk import REWARD_VERSION
 
     global _shipped
@@ -188,8 +193,15 @@ def write_reference(
         "horizon": HORIZON,
         "seeds": {},
     }
-    for seed in seeds:
-        r = expert_rollout(seed)
+    seeds = list(seeds)
+    if workers > 1:
+        import multiprocessing
+
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            rollouts = pool.map(expert_rollout, seeds)
+    else:
+        rollouts = [expert_rollout(seed) for seed in seeds]
+    for seed, r in zip(seeds, rollouts, strict=True):
         entry = {
             "start_digest": r["start_digest"],
             "total": r["curve"][-1],

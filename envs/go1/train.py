@@ -159,7 +159,11 @@ def load_vecnormalize(venv, path: Path) -> None:
     venv.ret_rms.count = data["ret_count"]
 
 
-def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
+def plot_learning_curve(
+    csv_path: Path, png_path: Path, marks: dict[str, int] | None = None
+) -> None:
+    """Training-episode reward and the periodic 20 s evaluation against steps; ``marks`` draws
+    labelled vertical lines (e.g. where a resumed run changed the reward)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -177,17 +181,29 @@ def plot_learning_curve(csv_path: Path, png_path: Path) -> None:
     axes[0].plot(steps, col("ep_rew_mean"), label="training episodes (1000 steps)")
     axes[0].set_xlabel("environment steps (millions)")
     axes[0].set_ylabel("episode reward")
-    axes[0].legend(loc="lower right")
+    axes[0].legend(loc="upper left")
     axes[0].grid(alpha=0.3)
     ev = ~np.isnan(col("eval_speed"))
     axes[1].plot(steps[ev], col("eval_speed")[ev], "o-", label="forward speed (m/s)")
     axes[1].plot(steps[ev], col("eval_pitch_deg")[ev] / 10, "s-", label="pitch / 10 (deg)")
-    axes[1].plot(steps[ev], col("eval_heading_err_deg")[ev] / 10, "^-", label="|heading err| / 10")
+    herr = col("eval_heading_err_deg")[ev] / 10
+    axes[1].plot(steps[ev], herr, "^-", label="|heading err| / 10 (deg)")
     axes[1].axhline(0.5, color="gray", ls="--", lw=0.8)
     axes[1].set_xlabel("environment steps (millions)")
     axes[1].set_title("deterministic 20 s evaluation")
     axes[1].legend(loc="best", fontsize=8)
     axes[1].grid(alpha=0.3)
+    for label, at in (marks or {}).items():
+        for ax in axes:
+            ax.axvline(at / 1e6, color="k", ls=":", lw=0.8)
+        axes[0].annotate(
+            label,
+            (at / 1e6, axes[0].get_ylim()[0]),
+            fontsize=7,
+            rotation=90,
+            va="bottom",
+            ha="right",
+        )
     fig.suptitle("Go1 PPO expert: learning curve")
     fig.tight_layout()
     fig.savefig(png_path, dpi=80)
@@ -323,7 +339,9 @@ def _last_wall(csv_path: Path) -> float:
         return 0.0
 
 
-def ship(run: Path | str = "runs/go1_expert", dest: Path | str = EXPERT_DIR, seeds=(0,)) -> Path:
+def ship(
+    run: Path | str = "runs/go1_expert", dest: Path | str = EXPERT_DIR, seeds=(0,), workers=1
+) -> Path:
     """Copy a run's policy, its observation statistics and learning curve into ``dest`` and
     record the expert's reference rewards on ``seeds``."""
     from crossformer_bench.envs.go1.reference import write_reference
@@ -343,5 +361,5 @@ def ship(run: Path | str = "runs/go1_expert", dest: Path | str = EXPERT_DIR, see
     for name in ("learning_curve.csv", "learning_curve.png"):
         if (run / name).exists():
             shutil.copyfile(run / name, dest / name)
-    write_reference(dest, seeds)
+    write_reference(dest, seeds, workers=workers)
     return dest

@@ -34,13 +34,13 @@ TROT_SIGN = np.array([1.0, -1.0, -1.0, 1.0])
 REWARD_WEIGHTS = {
     "tracking_lin_vel": 1.5,
     "tracking_heading": 0.5,
-    "gait": 0.3,
+    "gait": 0.8,
     "alive": 0.1,
     "orientation": -3.0,
     "base_height": -30.0,
     "lin_vel_z": -1.0,
     "ang_vel_xy": -0.05,
-    "hip_pose": -1.0,
+    "hip_abduction": -1.0,
     "action_rate": -0.05,
     "joint_acc": -5e-7,
     "torque": -2e-4,
@@ -48,7 +48,7 @@ REWARD_WEIGHTS = {
 }
 TRACKING_SIGMA = 0.1  # (m/s)^2, of the velocity-tracking kernel
 HEADING_SIGMA = 0.1  # rad^2, of the heading-tracking kernel
-REWARD_VERSION = 1  # bump when the reward changes: shipped expert references depend on it
+REWARD_VERSION = 2  # bump when the reward changes: shipped expert references depend on it
 
 # Layout of ``proprio_quadruped`` (59): name -> slice. The class docstring lists every entry.
 PROPRIO_LAYOUT = {
@@ -66,6 +66,27 @@ PROPRIO_LAYOUT = {
     "gait_phase_sin_cos": slice(57, 59),
 }
 PROPRIO_DIM = 59
+# Bounds of each entry, generous (joint readings may pass their limits a little, MuJoCo's limits
+# being soft); an observation is clipped into them, which only a blown-up state reaches.
+_BOUNDS = {
+    "base_quat": (-1.0, 1.0),
+    "base_ang_vel": (-100.0, 100.0),
+    "projected_gravity": (-1.0, 1.0),
+    "base_lin_vel": (-50.0, 50.0),
+    "heading_error_sin_cos": (-1.0, 1.0),
+    "joint_pos": (robot.JOINT_LOW - 0.5, robot.JOINT_HIGH + 0.5),
+    "joint_vel": (-1000.0, 1000.0),
+    "prev_action": (robot.JOINT_LOW, robot.JOINT_HIGH),
+    "foot_contact": (0.0, 1.0),
+    "base_height": (-1.0, 10.0),
+    "command_speed": (0.0, 2.0),
+    "gait_phase_sin_cos": (-1.0, 1.0),
+}
+PROPRIO_LOW = np.empty(PROPRIO_DIM, dtype=np.float32)
+PROPRIO_HIGH = np.empty(PROPRIO_DIM, dtype=np.float32)
+for _name, (_lo, _hi) in _BOUNDS.items():
+    PROPRIO_LOW[PROPRIO_LAYOUT[_name]] = _lo
+    PROPRIO_HIGH[PROPRIO_LAYOUT[_name]] = _hi
 
 
 def yaw_of(quat: np.ndarray) -> float:
@@ -120,9 +141,11 @@ class Go1WalkEnv(MujocoTaskEnv):
     The standing pose is (0, 0.9, -1.8) per leg.
 
     ## Observation Space
-    A dict with one entry, ``proprio_quadruped``: ``Box(59,)`` float32 (unbounded). "Body frame"
-    is the trunk's frame (x forward, y left, z up); the heading is the commanded walking
-    direction (the start yaw).
+    A dict with one entry, ``proprio_quadruped``: ``Box(59,)`` float32, with generous bounds
+    per entry (``PROPRIO_LOW``/``PROPRIO_HIGH``: e.g. joint velocities +-1000 rad/s, joint
+    angles their range +-0.5 rad) that only a blown-up state reaches (values are clipped).
+    "Body frame" is the trunk's frame (x forward, y left, z up); the heading is the commanded
+    walking direction (the start yaw).
 
     | index | observation | unit |
     | --- | --- | --- |
@@ -192,10 +215,10 @@ class Go1WalkEnv(MujocoTaskEnv):
     ## Rewards
     Legged-gym style, summed each control step; each term is in ``info["reward_<term>"]``
     (weights in ``REWARD_WEIGHTS``): ``tracking_lin_vel`` 1.5 exp(-((vx - 0.5)^2 + vy^2) / 0.1)
-    (body-frame velocity); ``tracking_heading`` 0.5 exp(-heading_error^2 / 0.1); ``gait`` 0.3 x
+    (body-frame velocity); ``tracking_heading`` 0.5 exp(-heading_error^2 / 0.1); ``gait`` 0.8 x
     the fraction of feet whose contact matches the trot clock (diagonal pairs alternate);
     ``alive`` 0.1; penalties ``orientation`` -3 |projected gravity xy|^2, ``base_height`` -30
-    (h - 0.27)^2, ``lin_vel_z`` -vz^2, ``ang_vel_xy`` -0.05 |w_xy|^2, ``hip_pose`` -|hip
+    (h - 0.27)^2, ``lin_vel_z`` -vz^2, ``ang_vel_xy`` -0.05 |w_xy|^2, ``hip_abduction`` -|hip
     angles|^2, ``action_rate`` -0.05 |a - a_prev|^2, ``joint_acc`` -5e-7 |qdd|^2, ``torque``
     -2e-4 |tau|^2. As legged gym's ``only_positive_rewards``, ``positive_clip`` lifts a
     negative sum of these terms to 0 (so falling early never pays); then ``fall`` adds -5 on
@@ -203,11 +226,13 @@ class Go1WalkEnv(MujocoTaskEnv):
 
     ## Metric
     ``info["score"]`` is the normalised reward: the episode's accumulated reward divided by the
-    RL expert's accumulated reward from the same start (same seed) over the same number of steps;
-    after a fall, over the whole run (30000 steps), since the fallen robot earns nothing more. The
-    expert therefore scores exactly 1.0 on a full run. The expert's reference is shipped for the
-    protocol seeds (``assets/go1_expert/reference.json``); for another seed it is rolled out in a
-    private env alongside the episode (about doubling its cost) and cached in memory. The final
+    RL expert's accumulated reward from the same start (same seed) over the same number of steps,
+    so the expert scores exactly 1.0. A fall at step k ends the run, and the steps left earn
+    nothing: the score is then the episode's reward per step of the whole run (30000 steps) over
+    the expert's reward per step on the same k steps, R_k / (R_ref(k) 30000 / k). The expert's
+    cumulative reward curve ships for the paper seed 0 (``assets/go1_expert/reference.json``);
+    for another seed the expert is rolled out in a private env alongside the episode, as far as
+    the episode has got (about doubling its cost), and the curve is cached in memory. The final
     step's ``info["episode_metrics"]`` (every step carries the running one) holds ``reward``,
     ``expert_reward``, ``forward_speed`` (mean along the heading, m/s), ``distance_m`` (along
     the heading), ``fell`` and ``sim_seconds``. ``info["is_success"]``: the robot has not
@@ -265,9 +290,7 @@ class Go1WalkEnv(MujocoTaskEnv):
         return {}  # proprio only, as the Go1 embodiment of the spec
 
     def _extra_observation_spaces(self) -> dict[str, spaces.Space]:
-        return {
-            PROPRIO_QUADRUPED: spaces.Box(-np.inf, np.inf, shape=(PROPRIO_DIM,), dtype=np.float32)
-        }
+        return {PROPRIO_QUADRUPED: spaces.Box(PROPRIO_LOW, PROPRIO_HIGH, dtype=np.float32)}
 
     def _make_action_space(self) -> spaces.Box:
         return spaces.Box(robot.JOINT_LOW.copy(), robot.JOINT_HIGH.copy(), dtype=np.float32)
@@ -396,7 +419,7 @@ class Go1WalkEnv(MujocoTaskEnv):
         d = self.data
         herr = self.heading_error()
         phase = self.gait_phase()
-        return np.concatenate(
+        p = np.concatenate(
             [
                 d.qpos[3:7],
                 d.sensordata[self._gyro],
@@ -409,7 +432,8 @@ class Go1WalkEnv(MujocoTaskEnv):
                 self.foot_contacts(),
                 (d.qpos[2], COMMAND_SPEED, math.sin(phase), math.cos(phase)),
             ]
-        ).astype(np.float32)
+        )
+        return np.clip(p, PROPRIO_LOW, PROPRIO_HIGH).astype(np.float32)
 
     def _observe_extra(self) -> dict[str, Any]:
         return {PROPRIO_QUADRUPED: self.proprio()}
@@ -437,7 +461,7 @@ class Go1WalkEnv(MujocoTaskEnv):
             "base_height": float((d.qpos[2] - TARGET_HEIGHT) ** 2),
             "lin_vel_z": float(vz**2),
             "ang_vel_xy": float(wx**2 + wy**2),
-            "hip_pose": float(np.sum(d.qpos[self._qpos_idx[0::3]] ** 2)),
+            "hip_abduction": float(np.sum(d.qpos[self._qpos_idx[0::3]] ** 2)),
             "action_rate": float(np.sum((self._action - self._prev_action) ** 2)),
             "joint_acc": float(np.sum(qacc**2)),
             "torque": float(np.sum(tau**2)),
@@ -471,15 +495,19 @@ class Go1WalkEnv(MujocoTaskEnv):
             from crossformer_bench.envs.go1.reference import reference_for
 
             self._reference = reference_for(self)
-        steps = self.task_spec.max_episode_steps if self._fell else self._steps
-        return normalized_score(self._cum_reward, self._reference.cumulative(steps))
+        return normalized_score(self._cum_reward, self.expert_reward())
 
     def expert_reward(self) -> float:
-        """The expert's accumulated reward the current score is measured against."""
+        """The expert's reward the score is measured against: its accumulated reward over the
+        same steps from the same start; after a fall at step k, that extended at the expert's
+        rate to the whole run (H = 30000 steps): R_ref(k) H / k."""
         if self._reference is None:
             return float("nan")
-        steps = self.task_spec.max_episode_steps if self._fell else self._steps
-        return self._reference.cumulative(steps)
+        k = self._steps
+        ref = self._reference.cumulative(k)
+        if self._fell:
+            ref *= max(self.task_spec.max_episode_steps, k) / k
+        return ref
 
     def episode_metrics(self) -> dict[str, Any]:
         """The run's summary, as the final step's ``info["episode_metrics"]``."""
