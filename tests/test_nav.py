@@ -26,7 +26,7 @@ def _line_map(n: int, edges=()) -> TopologicalMap:
 
 
 def test_every_nav_row_of_the_spec_is_built():
-    rows = [r for r in spec.ENVS.values() if r.head == "nav"]
+    rows = [r for r in spec.paper_env_specs() if r.head == "nav"]
     assert len(rows) == 4 and all(r.registered for r in rows)
     assert sum(r.paper_trials for r in rows if r.embodiment == "LoCoBot") == 6
 

@@ -8,7 +8,7 @@ from crossformer_bench.evaluation.results import (
     overall_average,
     plot_results,
 )
-from crossformer_bench.spec import ENVS, SUCCESS
+from crossformer_bench.spec import ENVS, SUCCESS, paper_env_specs
 
 
 def _episodes(env_id, scores):
@@ -36,7 +36,7 @@ def hand_made():
 
 
 def test_summary_and_averages(hand_made):
-    results = summarize(hand_made, list(ENVS.values()), "paper")
+    results = summarize(hand_made, paper_env_specs(), "paper")
     assert [(r.spec.id, r.trials, r.score) for r in results] == [
         (SPOON, 4, 0.75),
         (CARROT, 2, 0.5),
@@ -55,7 +55,7 @@ def test_summary_and_averages(hand_made):
 
 
 def test_markdown_table(hand_made):
-    results = summarize(hand_made, list(ENVS.values()), "paper")
+    results = summarize(hand_made, paper_env_specs(), "paper")
     config = RunConfig("scripted", "paper", image_size=64)
     text = render_markdown(results, config, missing=["CrossFormer/Tello-Cornering-v0"])
     rows = [line for line in text.splitlines() if line.startswith("| ")]
@@ -83,25 +83,25 @@ def test_extended_table_has_confidence_intervals():
 def test_paper_scores_reproduce_the_papers_average():
     """Episodes with the paper's CrossFormer scores give the paper's average, 0.73 (116)."""
     episodes = []
-    for spec in ENVS.values():
+    for spec in paper_env_specs():
         n = spec.paper_trials
         if spec.metric == SUCCESS:
             k = round(spec.paper_score * n)
             episodes += _episodes(spec.id, [1.0] * k + [0.0] * (n - k))
         else:
             episodes += _episodes(spec.id, [spec.paper_score] * n)
-    results = summarize(episodes, list(ENVS.values()), "paper")
+    results = summarize(episodes, paper_env_specs(), "paper")
     assert f"{overall_average(results).score:.2f}" == "0.73"
     assert overall_average(results, exclude=("Go1",)).trials == 116
 
 
 def test_unknown_env_in_episodes_is_an_error():
     with pytest.raises(ValueError, match="not among the specs"):
-        summarize(_episodes("Other/Env-v0", [1]), list(ENVS.values()), "paper")
+        summarize(_episodes("Other/Env-v0", [1]), paper_env_specs(), "paper")
 
 
 def test_plot_writes_a_png(hand_made, tmp_path):
-    results = summarize(hand_made, list(ENVS.values()), "paper")
+    results = summarize(hand_made, paper_env_specs(), "paper")
     path = plot_results(results, tmp_path / "results.png", "scripted: paper protocol")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
