@@ -17,7 +17,7 @@ from crossformer_bench import spec
 # per-dataset episode cap on steps where the env's own limit is far longer than a demonstration
 # needs (Go1 runs 25 minutes in evaluation; a demonstration walks 20 s).
 DEFAULT_EPISODES = MappingProxyType(
-    {"WidowX": 400, "Franka": 160, "ALOHA": 80, "LoCoBot": 120, "Go1": 100}
+    {"WidowX": 400, "Franka": 160, "ALOHA": 100, "LoCoBot": 120, "Go1": 100}
 )
 FALLBACK_EPISODES = 120
 EPISODE_STEPS = MappingProxyType({"Go1": 400})
