@@ -34,6 +34,7 @@ TROT_SIGN = np.array([1.0, -1.0, -1.0, 1.0])
 REWARD_WEIGHTS = {
     "tracking_lin_vel": 1.5,
     "tracking_heading": 0.5,
+    "tracking_path": 0.5,
     "gait": 0.8,
     "alive": 0.1,
     "orientation": -3.0,
@@ -47,8 +48,9 @@ REWARD_WEIGHTS = {
     "fall": -5.0,
 }
 TRACKING_SIGMA = 0.1  # (m/s)^2, of the velocity-tracking kernel
-HEADING_SIGMA = 0.1  # rad^2, of the heading-tracking kernel
-REWARD_VERSION = 2  # bump when the reward changes: shipped expert references depend on it
+HEADING_SIGMA = 0.002  # rad^2, of the heading-tracking kernel
+PATH_SIGMA = 0.01  # (m/s)^2, of the kernel on the velocity across the commanded path
+REWARD_VERSION = 3  # bump when the reward changes: shipped expert references depend on it
 
 # Layout of ``proprio_quadruped`` (59): name -> slice. The class docstring lists every entry.
 PROPRIO_LAYOUT = {
@@ -215,7 +217,9 @@ class Go1WalkEnv(MujocoTaskEnv):
     ## Rewards
     Legged-gym style, summed each control step; each term is in ``info["reward_<term>"]``
     (weights in ``REWARD_WEIGHTS``): ``tracking_lin_vel`` 1.5 exp(-((vx - 0.5)^2 + vy^2) / 0.1)
-    (body-frame velocity); ``tracking_heading`` 0.5 exp(-heading_error^2 / 0.1); ``gait`` 0.8 x
+    (body-frame velocity); ``tracking_heading`` 0.5 exp(-heading_error^2 / 0.002);
+    ``tracking_path`` 0.5 exp(-v_across^2 / 0.01) (world-frame velocity across the commanded
+    path: no crabbing or drifting sideways); ``gait`` 0.8 x
     the fraction of feet whose contact matches the trot clock (diagonal pairs alternate);
     ``alive`` 0.1; penalties ``orientation`` -3 |projected gravity xy|^2, ``base_height`` -30
     (h - 0.27)^2, ``lin_vel_z`` -vz^2, ``ang_vel_xy`` -0.05 |w_xy|^2, ``hip_abduction`` -|hip
@@ -445,6 +449,8 @@ class Go1WalkEnv(MujocoTaskEnv):
         wx, wy, _ = d.sensordata[self._gyro]
         g = self.projected_gravity()
         herr = self.heading_error()
+        # World-frame velocity across the commanded path (crabbing or drifting sideways).
+        v_across = -d.qvel[0] * math.sin(self.heading) + d.qvel[1] * math.cos(self.heading)
         qvel = d.qvel[self._qvel_idx]
         qacc = (qvel - self._prev_qvel) / self.dt
         self._prev_qvel = qvel.copy()
@@ -455,6 +461,7 @@ class Go1WalkEnv(MujocoTaskEnv):
         raw = {
             "tracking_lin_vel": math.exp(-((vx - COMMAND_SPEED) ** 2 + vy**2) / TRACKING_SIGMA),
             "tracking_heading": math.exp(-(herr**2) / HEADING_SIGMA),
+            "tracking_path": math.exp(-(v_across**2) / PATH_SIGMA),
             "gait": float(np.mean(self.foot_contacts() == want)),
             "alive": 1.0,
             "orientation": float(g[0] ** 2 + g[1] ** 2),
