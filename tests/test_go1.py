@@ -290,3 +290,12 @@ def test_expert_policy_alias_is_the_scripted_policy():
     from crossformer_bench.policies import POLICIES
 
     assert POLICIES["expert"] is POLICIES["scripted"]
+
+
+def test_shipped_reference_records_full_runs_without_falls():
+    data = json.loads((EXPERT_DIR / "reference.json").read_text())
+    assert data["horizon"] == 30000 and "cumulative_f64_b64" in data["seeds"]["0"]
+    assert {"0", "1000000"} <= set(data["seeds"])
+    for entry in data["seeds"].values():
+        assert entry["fell"] is False and entry["forward_speed"] > 0.4
+        assert entry["sim_seconds"] == pytest.approx(1500.0)

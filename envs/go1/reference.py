@@ -31,6 +31,7 @@ HORIZON = ENVS[ENV_ID].max_episode_steps
 REFERENCE_FILE = "reference.json"
 FORMAT = 1
 _CACHE_SIZE = 16
+SELF_CHECK_STEPS = 50  # a shipped curve is used only if this machine reproduces its first steps
 
 
 def policy_sha256(directory: Path = EXPERT_DIR) -> str:
@@ -126,10 +127,22 @@ def _load_shipped(directory: Path = EXPERT_DIR) -> dict:
             stacklevel=2,
         )
         return _shipped
-    for entry in data["seeds"].values():
+    for seed, entry in data["seeds"].items():
         curve = ()
         if "cumulative_f64_b64" in entry:
             curve = np.frombuffer(base64.b64decode(entry["cumulative_f64_b64"]), "<f8").tolist()
+            # Bit-exact only where this machine reproduces the expert's floats (BLAS kernels,
+            # MuJoCo builds differ): check the first steps, else roll out here instead.
+            check = expert_rollout(int(seed), SELF_CHECK_STEPS)
+            if check["start_digest"] != entry["start_digest"] or (
+                check["curve"] != curve[:SELF_CHECK_STEPS]
+            ):
+                warnings.warn(
+                    f"ignoring the curve of seed {seed} in {path}: this machine does not reproduce "
+                    "it bit for bit; the expert's reference is rolled out here instead",
+                    stacklevel=2,
+                )
+                continue
         _shipped[entry["start_digest"]] = {"curve": curve, "total": entry.get("total")}
     return _shipped
 
