@@ -47,12 +47,13 @@ class PathFollowingExpert(PhaseExpert):
             return resample(np.asarray(self.fixed_path, dtype=float))
         return resample(env.topomap().poses[:, :2])
 
-    def act(self, observation) -> np.ndarray:
-        env = self.env
+    def lookahead(self) -> tuple[np.ndarray, float]:
+        """Advance the progress along the path and return the look-ahead point in the robot's
+        frame (x ahead, y left) and its distance."""
         if self.points is None:
             self.points = self._path()
             self.index = 0
-        x, y, yaw = env.robot_pose()
+        x, y, yaw = self.env.robot_pose()
         hi = min(len(self.points), self.index + int(2.0 / DENSITY))
         window = self.points[self.index : hi]
         self.index += int(np.argmin(np.linalg.norm(window - [x, y], axis=1)))
@@ -60,7 +61,11 @@ class PathFollowingExpert(PhaseExpert):
         d = target - [x, y]
         c, s = math.cos(yaw), math.sin(yaw)
         local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-        dist = float(np.linalg.norm(local))
+        return local, float(np.linalg.norm(local))
+
+    def act(self, observation) -> np.ndarray:
+        env = self.env
+        local, dist = self.lookahead()
         step = env.expert_speed / env.task_spec.control_hz
         alpha = math.atan2(local[1], local[0])
         reach = min(dist, step) * max(math.cos(alpha), 0.15)

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from crossformer_bench.envs.nav.expert import DENSITY, LOOKAHEAD, PathFollowingExpert
+from crossformer_bench.envs.nav.expert import PathFollowingExpert
 from crossformer_bench.envs.racecar.navigation import MIN_TURN_RADIUS
 
 TIGHT_TURN_SPEED = 0.7  # share of the expert speed while the steering is at its limit
@@ -34,18 +34,7 @@ class CarPathFollowingExpert(PathFollowingExpert):
 
     def act(self, observation) -> np.ndarray:
         env = self.env
-        if self.points is None:
-            self.points = self._path()
-            self.index = 0
-        x, y, yaw = env.robot_pose()
-        hi = min(len(self.points), self.index + int(2.0 / DENSITY))
-        window = self.points[self.index : hi]
-        self.index += int(np.argmin(np.linalg.norm(window - [x, y], axis=1)))
-        target = self.points[min(len(self.points) - 1, self.index + int(LOOKAHEAD / DENSITY))]
-        d = target - [x, y]
-        c, s = math.cos(yaw), math.sin(yaw)
-        local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-        dist = float(np.linalg.norm(local))
+        local, dist = self.lookahead()
         step = env.expert_speed / env.task_spec.control_hz
         kappa_max = 1.0 / MIN_TURN_RADIUS
         alpha = math.atan2(local[1], local[0])
