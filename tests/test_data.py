@@ -354,3 +354,11 @@ def test_view_writes_a_rerun_recording_of_the_episode(tmp_path):
         assert entity in printed
     with pytest.raises(DatasetError, match="no episode 7"):
         view_episode(root, 7, tmp_path / "x.rrd")
+
+
+def test_generators_draw_the_stand_in_arms_instruction_per_seed(tmp_path):
+    m = generate(GenerateConfig("kuka_sim", 6, image_size=16, shard_episodes=6), tmp_path / "k")
+    assert m["env_kwargs"] == {"CrossFormer/Kuka-PickPlace-v0": {"random_task": True}}
+    with open_shard(tmp_path / "k" / shard_name(0)) as f:
+        instructions = {g.attrs["language_instruction"] for g in f["data"].values()}
+    assert len(instructions) > 1 and all(i.endswith("in the bin") for i in instructions)

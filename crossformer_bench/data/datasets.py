@@ -21,6 +21,14 @@ DEFAULT_EPISODES = MappingProxyType(
 )
 FALLBACK_EPISODES = 120
 EPISODE_STEPS = MappingProxyType({"Go1": 400})
+# Env arguments the generators pass, by env id: the stand-in arms draw their object (and so the
+# instruction) per seed, for language diversity in the data; evaluation keeps the spec's task.
+GENERATOR_ENV_KWARGS = MappingProxyType(
+    {
+        "CrossFormer/Kuka-PickPlace-v0": {"random_task": True},
+        "CrossFormer/XArm-MoveNear-v0": {"random_task": True},
+    }
+)
 DEFAULT_NOISE = 0.1
 IMAGE_SIZE = 64  # stored image resolution: enough to train on at CPU scale (DESIGN section 9)
 

@@ -22,7 +22,13 @@ import gymnasium as gym
 import numpy as np
 
 from crossformer_bench import __version__
-from crossformer_bench.data.datasets import DEFAULT_NOISE, IMAGE_SIZE, DatasetSpec, get_dataset
+from crossformer_bench.data.datasets import (
+    DEFAULT_NOISE,
+    GENERATOR_ENV_KWARGS,
+    IMAGE_SIZE,
+    DatasetSpec,
+    get_dataset,
+)
 from crossformer_bench.data.format import (
     FORMAT_VERSION,
     MANIFEST,
@@ -117,6 +123,7 @@ _ENVS: dict[str, tuple[gym.Env, ChunkExecutor]] = {}
 def _env(env_id: str, config: GenerateConfig, max_steps: int | None):
     if env_id not in _ENVS:
         kwargs = {"max_episode_steps": max_steps} if max_steps else {}
+        kwargs |= GENERATOR_ENV_KWARGS.get(env_id, {})
         env = gym.make(env_id, image_size=config.image_size, **kwargs)
         _ENVS[env_id] = (env, ChunkExecutor(ScriptedPolicy(env, noise=config.noise)))
     return _ENVS[env_id]
@@ -170,6 +177,7 @@ def _new_manifest(ds: DatasetSpec, config: GenerateConfig) -> dict[str, Any]:
         "control_hz": ds.control_hz,
         "paper_dataset": ds.paper_dataset,
         "env_ids": list(ds.env_ids),
+        "env_kwargs": {i: GENERATOR_ENV_KWARGS[i] for i in ds.env_ids if i in GENERATOR_ENV_KWARGS},
         "generator": {"version": __version__, "args": asdict(config)},
         "shards": [],
         "complete": False,
