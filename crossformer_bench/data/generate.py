@@ -11,9 +11,7 @@ skips them and writes the rest. Seeds start far from the evaluation protocols' s
 from __future__ import annotations
 
 import json
-import multiprocessing
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -44,6 +42,7 @@ from crossformer_bench.data.format import (
     write_shard,
 )
 from crossformer_bench.fileio import atomic_write, config_diff
+from crossformer_bench.parallel import run_in_processes
 from crossformer_bench.policies import ChunkExecutor
 from crossformer_bench.policies.scripted import ScriptedPolicy
 from crossformer_bench.spec import EMBODIMENTS, LANGUAGE_INSTRUCTION
@@ -266,17 +265,4 @@ def _run(jobs: list[ShardJob], workers: int):
         for job in jobs:
             yield generate_shard(job)
         return
-    from crossformer_bench.evaluation.runner import exit_with_parent
-
-    ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=exit_with_parent
-    )
-    try:
-        pending = {pool.submit(generate_shard, job) for job in jobs}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                yield future.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    yield from run_in_processes(generate_shard, jobs, workers)

@@ -9,12 +9,8 @@ refuses to mix in episodes of a different configuration.
 from __future__ import annotations
 
 import json
-import multiprocessing
-import os
-import threading
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +20,7 @@ import gymnasium as gym
 from crossformer_bench import __version__
 from crossformer_bench.evaluation.protocol import Protocol, get_protocol
 from crossformer_bench.fileio import atomic_write, config_diff
+from crossformer_bench.parallel import run_in_processes
 from crossformer_bench.policies import ChunkExecutor, make_policy
 from crossformer_bench.spec import EnvSpec
 
@@ -180,26 +177,7 @@ def _run_jobs(jobs: list[Job], workers: int):
         finally:
             _close(cache)
         return
-    ctx = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=exit_with_parent
-    )
-    try:
-        pending: set[Future] = {pool.submit(_worker_episode, job) for job in jobs}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                yield future.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-def exit_with_parent() -> None:
-    """Worker initializer: end the worker when the parent process dies (a killed run); pool
-    workers would otherwise wait for work forever."""
-    parent = multiprocessing.parent_process()
-    if parent is not None:
-        threading.Thread(target=lambda: (parent.join(), os._exit(1)), daemon=True).start()
+    yield from run_in_processes(_worker_episode, jobs, workers)
 
 
 # Each worker process keeps its envs (and the policy built for each) across episodes.

@@ -1,0 +1,39 @@
+"""Worker processes for evaluation and data generation: spawned, ended with their parent, and
+yielding results as they finish."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+
+def exit_with_parent() -> None:
+    """Worker initializer: end the worker when the parent process dies (a killed run); pool
+    workers would otherwise wait for work forever."""
+    parent = multiprocessing.parent_process()
+    if parent is not None:
+        threading.Thread(target=lambda: (parent.join(), os._exit(1)), daemon=True).start()
+
+
+def run_in_processes(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> Iterator[Any]:
+    """Yield ``fn(job)`` for every job, in the order they finish, from up to ``workers`` spawned
+    processes (spawn: MuJoCo's GL contexts do not survive a fork). Pending jobs are cancelled
+    when the caller stops early or a job raises."""
+    if not jobs:
+        return
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(
+        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=exit_with_parent
+    )
+    try:
+        pending = {pool.submit(fn, job) for job in jobs}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                yield future.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
