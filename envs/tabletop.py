@@ -1,12 +1,15 @@
-"""What every single-arm tabletop env shares (WidowX, Franka): the arm and its controller, scene
-queries (poses, contacts, rest), settling, the reset sequence and the task dict.
+"""What every single-arm tabletop env shares (WidowX, Franka, Kuka, xArm): the arm and its
+controller, scene queries (poses, contacts, rest), settling, the reset sequence and the task dict.
 
 A family base (``envs/widowx/tabletop.py``, ``envs/franka/tabletop.py``) names its XML folder,
 arm and poses; a task lays out its objects, says what a solved scene is and decides success.
+``PickPlaceTask`` is the success rule and expert of the pick-and-place tasks, and
+``sample_positions`` the layout sampler they share.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +19,7 @@ from gymnasium import spaces
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.envs.arm import Arm, ArmSpec, EndEffectorController
-from crossformer_bench.envs.base import MujocoTaskEnv
+from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv
 from crossformer_bench.envs.scene import SceneQueries
 from crossformer_bench.spec import (
     GOAL_IMAGE,
@@ -26,6 +29,59 @@ from crossformer_bench.spec import (
 )
 
 PRIMARY_CAMERA = "over_shoulder"
+
+
+def sample_positions(
+    rng: np.random.Generator,
+    n: int,
+    low: np.ndarray,
+    high: np.ndarray,
+    reach: tuple[float, float],
+    gap: Callable[[int, int], float],
+) -> list[np.ndarray]:
+    """Rejection-sample ``n`` xy positions in the box [low, high] whose distance from the robot's
+    base lies in ``reach`` (min, max), with at least ``gap(i, j)`` between positions i and j."""
+    for _ in range(1000):
+        pts = [rng.uniform(low, high) for _ in range(n)]
+        ok = all(reach[0] <= np.linalg.norm(p) <= reach[1] for p in pts) and all(
+            np.linalg.norm(pts[i] - pts[j]) >= gap(i, j) for i in range(n) for j in range(i)
+        )
+        if ok:
+            return pts
+    raise RuntimeError(f"could not place {n} objects apart")
+
+
+class PickPlaceTask:
+    """Mixin (before ``ArmTabletopEnv`` in the bases) for the tasks the pick-and-place expert
+    solves: ``object_body`` goes somewhere; ``_placed()`` says it is there, ``plan()`` gives the
+    expert its grasp and release poses. Success: placed, released and at rest; partial success:
+    the object was grasped at some point."""
+
+    object_body: str = ""
+    _grasped_ever = False
+
+    def _reset_task(self) -> None:
+        self._grasped_ever = False
+
+    def _placed(self) -> bool:
+        """The object lies on/in its goal (geometry only; release and rest are checked in
+        ``_evaluate``)."""
+        raise NotImplementedError
+
+    def _evaluate(self) -> Evaluation:
+        obj = self.object_body
+        grasped = self.grasped(obj)
+        self._grasped_ever |= grasped
+        placed = self._placed()
+        success = placed and self.released(obj) and self.at_rest(obj)
+        return self.success_evaluation(
+            success, grasped=grasped, partial_success=self._grasped_ever, placed=placed
+        )
+
+    def make_expert(self, noise: float = 0.0):
+        from crossformer_bench.envs.widowx.expert import PickPlaceExpert
+
+        return PickPlaceExpert(self, noise=noise)
 
 
 class ArmTabletopEnv(SceneQueries, MujocoTaskEnv):

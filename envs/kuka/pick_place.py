@@ -7,9 +7,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from crossformer_bench.envs.base import Evaluation
 from crossformer_bench.envs.kuka import robot as kr
-from crossformer_bench.envs.tabletop import ArmTabletopEnv
+from crossformer_bench.envs.tabletop import ArmTabletopEnv, PickPlaceTask, sample_positions
 from crossformer_bench.envs.widowx.tabletop import PickPlacePlan
 from crossformer_bench.spec import LANGUAGE_INSTRUCTION
 
@@ -35,7 +34,7 @@ LAYOUT_HIGH = np.array([0.74, 0.34])
 REACH = (0.47, 0.78)
 
 
-class KukaPickPlaceEnv(ArmTabletopEnv):
+class KukaPickPlaceEnv(PickPlaceTask, ArmTabletopEnv):
     """Put the named object in the bin with a KUKA LBR iiwa (data only).
 
     ## Description
@@ -117,24 +116,11 @@ class KukaPickPlaceEnv(ArmTabletopEnv):
         self.random_task = bool(random_task)
         super().__init__(image_size, render_mode, render_size)
         self.object_body = DEFAULT_OBJECT
-        self._grasped_ever = False
 
     def _build_spec(self) -> mujoco.MjSpec:
         return kr.build_spec(self.xml_file)
 
     # ----- layout ----------------------------------------------------------------------------
-    def _sample_positions(self, rng: np.random.Generator, radii: list[float]) -> list[np.ndarray]:
-        for _ in range(1000):
-            pts = [rng.uniform(LAYOUT_LOW, LAYOUT_HIGH) for _ in radii]
-            ok = all(REACH[0] <= np.linalg.norm(p) <= REACH[1] for p in pts) and all(
-                np.linalg.norm(pts[i] - pts[j]) >= max(radii[i], radii[j])
-                for i in range(len(pts))
-                for j in range(i)
-            )
-            if ok:
-                return pts
-        raise RuntimeError(f"could not place {len(radii)} objects apart")
-
     def _layout(self, rng: np.random.Generator) -> None:
         names = list(OBJECTS)
         self.object_body = (
@@ -144,7 +130,10 @@ class KukaPickPlaceEnv(ArmTabletopEnv):
         n_distractors = int(rng.integers(1, 3))
         chosen = [others[i] for i in rng.choice(len(others), size=n_distractors, replace=False)]
         placed = [self.object_body, *chosen]
-        pts = self._sample_positions(rng, [BIN_CLEARANCE] + [OBJECT_CLEARANCE] * len(placed))
+        radii = [BIN_CLEARANCE] + [OBJECT_CLEARANCE] * len(placed)
+        pts = sample_positions(
+            rng, len(radii), LAYOUT_LOW, LAYOUT_HIGH, REACH, lambda i, j: max(radii[i], radii[j])
+        )
         self.set_body_pose("bin", np.r_[pts[0], 0.005], rng.uniform(-np.pi, np.pi))
         for i, name in enumerate(names):
             if name in placed:
@@ -152,9 +141,6 @@ class KukaPickPlaceEnv(ArmTabletopEnv):
                 self.set_body_pose(name, np.r_[xy, OBJECTS[name][1]], rng.uniform(-np.pi, np.pi))
             else:
                 self.set_body_pose(name, PARK + np.array([0.0, 0.5 * i, 0.0]))
-
-    def _reset_task(self) -> None:
-        self._grasped_ever = False
 
     def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
         task = super()._reset_scene(rng)
@@ -184,20 +170,5 @@ class KukaPickPlaceEnv(ArmTabletopEnv):
         inside = bool(np.all(np.abs(local[:2]) < BIN_INNER_HALF) and local[2] < 0.08)
         return inside and self.touching(obj, "bin") and not self.on_table(obj)
 
-    def _evaluate(self) -> Evaluation:
-        obj = self.object_body
-        grasped = self.grasped(obj)
-        self._grasped_ever |= grasped
-        placed = self._placed()
-        success = placed and self.released(obj) and self.at_rest(obj)
-        return self.success_evaluation(
-            success, grasped=grasped, partial_success=self._grasped_ever, placed=placed
-        )
-
     def _step_info(self) -> dict[str, Any]:
         return {**super()._step_info(), "object": self.object_body}
-
-    def make_expert(self, noise: float = 0.0):
-        from crossformer_bench.envs.widowx.expert import PickPlaceExpert
-
-        return PickPlaceExpert(self, noise=noise)

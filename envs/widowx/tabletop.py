@@ -12,8 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from crossformer_bench.envs.base import Evaluation
-from crossformer_bench.envs.tabletop import ArmTabletopEnv
+from crossformer_bench.envs.tabletop import ArmTabletopEnv, PickPlaceTask, sample_positions
 from crossformer_bench.envs.widowx import robot as wx
 
 XML_DIR = Path(__file__).parent / "xmls"
@@ -47,7 +46,7 @@ class PickPlacePlan:
         return float(max(self.place_pos[2], self.grasp_pos[2] + CARRY_CLEARANCE))
 
 
-class WidowXTabletopEnv(ArmTabletopEnv):
+class WidowXTabletopEnv(PickPlaceTask, ArmTabletopEnv):
     """WidowX 250 S in a Bridge-like toy kitchen (see each task's docstring for the task itself).
 
     ## Action Space
@@ -117,31 +116,16 @@ class WidowXTabletopEnv(ArmTabletopEnv):
             )
         self.num_distractors = (int(lo), int(hi))
         super().__init__(image_size, render_mode, render_size)
-        self._grasped_ever = False
 
     # ----- layout ----------------------------------------------------------------------------
-    def _sample_positions(
-        self, rng: np.random.Generator, radii: list[float], low: np.ndarray, high: np.ndarray
-    ) -> list[np.ndarray]:
-        """Rejection-sample xy positions in the box [low, high], within ``REACH`` of the base,
-        with pairwise clearance."""
-        for _ in range(1000):
-            pts = [rng.uniform(low, high) for _ in radii]
-            ok = all(np.linalg.norm(p) <= REACH for p in pts) and all(
-                np.linalg.norm(pts[i] - pts[j]) >= radii[i] + radii[j]
-                for i in range(len(pts))
-                for j in range(i)
-            )
-            if ok:
-                return pts
-        raise RuntimeError(f"could not place {len(radii)} objects without overlap")
-
     def _layout(self, rng: np.random.Generator) -> None:
         """Place object, target and distractors (task subclasses set their z and yaw ranges)."""
         n = int(rng.integers(self.num_distractors[0], self.num_distractors[1] + 1))
         chosen = rng.choice(len(DISTRACTORS), size=n, replace=False)
         radii = [self.object_clearance, self.target_clearance] + [DISTRACTOR_RADIUS] * n
-        pts = self._sample_positions(rng, radii, LAYOUT_LOW, LAYOUT_HIGH)
+        pts = sample_positions(
+            rng, len(radii), LAYOUT_LOW, LAYOUT_HIGH, (0.0, REACH), lambda i, j: radii[i] + radii[j]
+        )
         self.set_body_pose(
             self.object_body, np.r_[pts[0], self.object_z], rng.uniform(-np.pi, np.pi)
         )
@@ -154,9 +138,6 @@ class WidowXTabletopEnv(ArmTabletopEnv):
                 self.set_body_pose(name, np.r_[pts[k], 0.04], rng.uniform(-np.pi, np.pi))
             else:
                 self.set_body_pose(name, PARK + np.array([0.0, 0.5 * i, 0.0]))
-
-    def _reset_task(self) -> None:
-        self._grasped_ever = False
 
     def _solved_scene(self) -> None:
         pos, yaw = self._solved_object_pose()
@@ -181,24 +162,3 @@ class WidowXTabletopEnv(ArmTabletopEnv):
         grasp = self.body_pos(self.object_body) + offset + np.array([0.0, 0.0, grasp_height])
         place = np.r_[(self.body_pos(self.target_body) + offset)[:2], place_z]
         return PickPlacePlan(grasp_pos=grasp, grasp_yaw=yaw, place_pos=place)
-
-    def _placed(self) -> bool:
-        """The object lies on/in the target (geometry test; release and rest are checked here
-        in ``_evaluate``)."""
-        raise NotImplementedError
-
-    # ----- evaluation ---------------------------------------------------------------------
-    def _evaluate(self) -> Evaluation:
-        obj = self.object_body
-        grasped = self.grasped(obj)
-        self._grasped_ever |= grasped
-        placed = self._placed()
-        success = placed and self.released(obj) and self.at_rest(obj)
-        return self.success_evaluation(
-            success, grasped=grasped, partial_success=self._grasped_ever, placed=placed
-        )
-
-    def make_expert(self, noise: float = 0.0):
-        from crossformer_bench.envs.widowx.expert import PickPlaceExpert
-
-        return PickPlaceExpert(self, noise=noise)

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 
 from crossformer_bench.envs.base import Evaluation
-from crossformer_bench.envs.tabletop import ArmTabletopEnv
+from crossformer_bench.envs.tabletop import ArmTabletopEnv, PickPlaceTask, sample_positions
 from crossformer_bench.envs.widowx.tabletop import PickPlacePlan
 from crossformer_bench.envs.xarm import robot as xr
 from crossformer_bench.spec import LANGUAGE_INSTRUCTION
@@ -32,7 +32,7 @@ LAYOUT_HIGH = np.array([0.62, 0.3])
 REACH = (0.3, 0.64)  # m from the base: the xArm reaches the counter top top-down here
 
 
-class XArmMoveNearEnv(ArmTabletopEnv):
+class XArmMoveNearEnv(PickPlaceTask, ArmTabletopEnv):
     """Move one object near another with an xArm 6 (data only).
 
     ## Description
@@ -114,7 +114,6 @@ class XArmMoveNearEnv(ArmTabletopEnv):
         self.random_task = bool(random_task)
         super().__init__(image_size, render_mode, render_size)
         self.object_body, self.target_body = DEFAULT_PAIR
-        self._grasped_ever = False
 
     def _build_spec(self) -> mujoco.MjSpec:
         return xr.build_spec(self.xml_file)
@@ -129,25 +128,15 @@ class XArmMoveNearEnv(ArmTabletopEnv):
             order = [*DEFAULT_PAIR, *(rest[i] for i in rng.permutation(len(rest)))]
         placed = order[: int(rng.integers(3, len(names) + 1))]
         self.object_body, self.target_body = placed[0], placed[1]
-        for _ in range(1000):
-            pts = [rng.uniform(LAYOUT_LOW, LAYOUT_HIGH) for _ in placed]
-            if all(REACH[0] <= np.linalg.norm(p) <= REACH[1] for p in pts) and all(
-                np.linalg.norm(pts[i] - pts[j]) >= CLEARANCE
-                for i in range(len(pts))
-                for j in range(i)
-            ):
-                break
-        else:
-            raise RuntimeError(f"could not place {len(placed)} objects apart")
+        pts = sample_positions(
+            rng, len(placed), LAYOUT_LOW, LAYOUT_HIGH, REACH, lambda i, j: CLEARANCE
+        )
         for i, name in enumerate(names):
             if name in placed:
                 xy = pts[placed.index(name)]
                 self.set_body_pose(name, np.r_[xy, OBJECTS[name][1]], rng.uniform(-np.pi, np.pi))
             else:
                 self.set_body_pose(name, PARK + np.array([0.0, 0.5 * i, 0.0]))
-
-    def _reset_task(self) -> None:
-        self._grasped_ever = False
 
     def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
         task = super()._reset_scene(rng)
@@ -197,8 +186,3 @@ class XArmMoveNearEnv(ArmTabletopEnv):
 
     def _step_info(self) -> dict[str, Any]:
         return {**super()._step_info(), "object": self.object_body, "target": self.target_body}
-
-    def make_expert(self, noise: float = 0.0):
-        from crossformer_bench.envs.widowx.expert import PickPlaceExpert
-
-        return PickPlaceExpert(self, noise=noise)
