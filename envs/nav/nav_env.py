@@ -252,11 +252,12 @@ class NavEnv(MujocoTaskEnv):
         mujoco.mj_forward(self.model, self.data)
         self._start_node = self._truth.localize(None, self.robot_pose(), topomap, None)
         self._closest = self._start_node
-        self._last_hops = topomap.hops(self._start_node)
+        self._path_nodes = topomap.hops(self._start_node)
+        self._last_hops = self._path_nodes
         self._policy_node: int | None = None
         self._frame: np.ndarray | None = None
         self._subgoal = topomap.subgoal(self._start_node)
-        return {IMAGE_NAV: None, GOAL_IMAGE_NAV: topomap.images[-1].copy()}
+        return {GOAL_IMAGE_NAV: topomap.images[-1].copy()}  # reset adds the first subgoal
 
     def _apply_action(self, action: np.ndarray) -> None:
         self._drive(*arc_command(action, 1.0 / self.task_spec.control_hz, self.v_max, self.w_max))
@@ -282,7 +283,7 @@ class NavEnv(MujocoTaskEnv):
         pose = self.robot_pose()
         self._closest = self._truth.localize(None, pose, topomap, self._closest)
         hops = topomap.hops(self._closest)
-        total = topomap.hops(self._start_node)
+        total = self._path_nodes
         progress = (self._last_hops - hops) / max(total, 1)
         self._last_hops = hops
         score = subgoal_fraction(topomap, self._start_node, self._closest)
