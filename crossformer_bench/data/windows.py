@@ -111,6 +111,7 @@ class TrainingWindows(Dataset):
             for ei, (_, _, n) in enumerate(s.episodes):
                 self._index.extend((si, ei, t) for t in range(n))
         self._files: dict[str, object] = {}
+        self._groups: dict[tuple[int, int], object] = {}
         self._cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray | None]] = {}
         self._pid = os.getpid()
         self._image_shape: tuple[int, ...] | None = None
@@ -124,14 +125,18 @@ class TrainingWindows(Dataset):
         return torch.tensor([per_source[si] for si, _, _ in self._index], dtype=torch.double)
 
     def _group(self, si: int, ei: int):
+        """The episode's HDF5 group, its file opened (and the group looked up) once a process."""
         if os.getpid() != self._pid:  # a DataLoader worker: h5py handles do not survive a fork
-            self._files, self._pid = {}, os.getpid()
-        s = self.sources[si]
-        file, demo, _ = s.episodes[ei]
-        path = str(s.root / file)
-        if path not in self._files:
-            self._files[path] = open_shard(path)
-        return self._files[path]["data"][demo]
+            self._files, self._groups, self._pid = {}, {}, os.getpid()
+        group = self._groups.get((si, ei))
+        if group is None:
+            s = self.sources[si]
+            file, demo, _ = s.episodes[ei]
+            path = str(s.root / file)
+            if path not in self._files:
+                self._files[path] = open_shard(path)
+            group = self._groups[(si, ei)] = self._files[path]["data"][demo]
+        return group
 
     def _image_zeros(self, n: int) -> np.ndarray:
         if self._image_shape is None:
@@ -166,7 +171,7 @@ class TrainingWindows(Dataset):
         return self._cache[key]
 
     def _sample(self, s: _Source, si: int, ei: int, g, t: int, rng: np.random.Generator) -> dict:
-        n = int(g.attrs["num_samples"])
+        n = s.episodes[ei][2]
         w = self.window
         steps = np.arange(t - w + 1, t + 1)
         pad = steps >= 0
