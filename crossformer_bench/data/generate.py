@@ -70,7 +70,7 @@ class GenerateConfig:
     format_version: int = FORMAT_VERSION
 
 
-def record_episode(env: gym.Env, executor: ChunkExecutor, seed: int) -> tuple[Episode, dict]:
+def record_episode(env: gym.Env, executor: ChunkExecutor, seed: int) -> Episode:
     """Run one episode of ``executor`` on ``env`` from ``seed`` and record every step."""
     obs, info = env.reset(seed=seed)
     executor.reset(info["task"], seed=seed)
@@ -106,7 +106,7 @@ def record_episode(env: gym.Env, executor: ChunkExecutor, seed: int) -> tuple[Ep
         done = terminated or truncated
     ep.attrs["success"] = bool(info.get("is_success", False))
     ep.attrs["score"] = float(info.get("score", 0.0))
-    return ep, info
+    return ep
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ def generate_shard(job: ShardJob) -> dict[str, Any]:
         env, executor = _env(env_id, cfg, ds.max_steps)
         for a in range(1 if cfg.keep_failures else MAX_ATTEMPTS):
             seed = SEED_BASE + i * MAX_ATTEMPTS + a
-            ep, _ = record_episode(env, executor, seed)
+            ep = record_episode(env, executor, seed)
             attempts += 1
             if cfg.keep_failures or ep.attrs["success"]:
                 ep.attrs.update(dataset=ds.name, paper_dataset=ds.paper_dataset, noise=cfg.noise)
