@@ -14,6 +14,7 @@ from pathlib import Path
 
 from torch.utils.data import DataLoader
 
+from crossformer_bench.data.format import dataset_roots
 from crossformer_bench.data.mixture import get_mixture
 from crossformer_bench.data.windows import TrainingWindows, collate_windows, mixture_sampler
 
@@ -27,7 +28,7 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=32)
     parser.add_argument("--batches", type=int, default=40)
     args = parser.parse_args()
-    roots = {p.parent.name: p.parent for p in sorted(args.root.glob("*/manifest.json"))}
+    roots = dataset_roots(args.root)
     mixture = get_mixture(args.mixture).restricted(roots)
     windows = TrainingWindows(roots, mixture, verify=False)
     print(f"{len(windows)} frames in {len(roots)} datasets; batch {args.batch}")

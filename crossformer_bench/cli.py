@@ -255,18 +255,6 @@ def train_expert_cmd(
         console.print(f"Shipped the expert to {dest}/")
 
 
-def _dataset_roots(path: Path) -> dict[str, Path]:
-    """Dataset folders at ``path``: itself if it holds a manifest, else its subfolders that do."""
-    from crossformer_bench.data.format import MANIFEST, read_manifest
-
-    folders = (
-        [path]
-        if (path / MANIFEST).exists()
-        else sorted(p.parent for p in path.glob(f"*/{MANIFEST}"))
-    )
-    return {read_manifest(f)["dataset"]: f for f in folders}
-
-
 def _print_mixture(mixture, roots: dict[str, Path] | None = None) -> None:
     from crossformer_bench.data.mixture import describe
 
@@ -408,11 +396,11 @@ def data_info_cmd(
     ] = "crossformer_paper",
 ) -> None:
     """Datasets, episodes, frames, size, mixture weights and action/proprio statistics."""
-    from crossformer_bench.data.format import DatasetError, read_manifest, read_stats
+    from crossformer_bench.data.format import DatasetError, dataset_roots, read_manifest, read_stats
     from crossformer_bench.data.mixture import get_mixture
 
     try:
-        roots = _dataset_roots(path)
+        roots = dataset_roots(path)
         if not roots:
             raise DatasetError(f"{path}: no dataset (no manifest.json here or one level down)")
         weights = get_mixture(mixture).weights

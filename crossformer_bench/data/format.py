@@ -150,6 +150,17 @@ def read_manifest(root: str | Path) -> dict[str, Any]:
     return manifest
 
 
+def dataset_roots(path: str | Path) -> dict[str, Path]:
+    """Dataset folders at ``path`` by dataset name: ``path`` itself if it holds a manifest, else
+    its subfolders that do (a mixture's folder)."""
+    path = Path(path)
+    if (path / MANIFEST).exists():
+        folders = [path]
+    else:
+        folders = sorted(p.parent for p in path.glob(f"*/{MANIFEST}"))
+    return {read_manifest(f)["dataset"]: f for f in folders}
+
+
 def write_manifest(root: Path, manifest: dict[str, Any]) -> None:
     atomic_write(root / MANIFEST, json.dumps(manifest, indent=2) + "\n")
 
