@@ -279,3 +279,9 @@ def _hw(size: tuple[int, int] | int, name: str) -> tuple[int, int]:
 def angle_wrap(a: float) -> float:
     """Wrap an angle to [-pi, pi)."""
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def quat_yaw(quat) -> float:
+    """Yaw (rad) of a MuJoCo (w, x, y, z) quaternion."""
+    w, x, y, z = quat
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv
+from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv, angle_wrap, quat_yaw
 from crossformer_bench.envs.go1 import robot
 from crossformer_bench.spec import LANGUAGE_INSTRUCTION, PROPRIO_QUADRUPED
 
@@ -89,16 +89,6 @@ PROPRIO_HIGH = np.empty(PROPRIO_DIM, dtype=np.float32)
 for _name, (_lo, _hi) in _BOUNDS.items():
     PROPRIO_LOW[PROPRIO_LAYOUT[_name]] = _lo
     PROPRIO_HIGH[PROPRIO_LAYOUT[_name]] = _hi
-
-
-def yaw_of(quat: np.ndarray) -> float:
-    """Yaw (rad) of a MuJoCo (w, x, y, z) quaternion."""
-    w, x, y, z = quat
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-def wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def normalized_score(reward: float, expert_reward: float) -> float:
@@ -392,7 +382,7 @@ class Go1WalkEnv(MujocoTaskEnv):
         return -self.base_rotation()[2].copy()
 
     def heading_error(self) -> float:
-        return wrap(yaw_of(self.data.qpos[3:7]) - self.heading)
+        return angle_wrap(quat_yaw(self.data.qpos[3:7]) - self.heading)
 
     def gait_phase(self) -> float:
         return 2.0 * math.pi * GAIT_HZ * self._steps * self.dt
@@ -538,7 +528,7 @@ class Go1WalkEnv(MujocoTaskEnv):
     def _step_info(self) -> dict[str, Any]:
         """``base_pose``: the trunk's position (m) and yaw (rad), tracing the robot."""
         q = self.data.qpos
-        return {"base_pose": np.array([q[0], q[1], q[2], yaw_of(q[3:7])])}
+        return {"base_pose": np.array([q[0], q[1], q[2], quat_yaw(q[3:7])])}
 
     # ----- expert ----------------------------------------------------------------------------
     def make_expert(self, noise: float = 0.0):

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv
+from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv, quat_yaw
 from crossformer_bench.envs.nav.arena import build_arena, location_origin
 from crossformer_bench.envs.nav.layouts import Location
 from crossformer_bench.envs.nav.topomap import (
@@ -151,9 +151,7 @@ class NavEnv(MujocoTaskEnv):
     def robot_pose(self) -> np.ndarray:
         """The robot's (x, y, yaw) in the world."""
         q = self.data.qpos[self._root_q : self._root_q + 7]
-        w, x, y, z = q[3:7]
-        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-        return np.array([q[0], q[1], yaw])
+        return np.array([q[0], q[1], quat_yaw(q[3:7])])
 
     def set_root(self, pos: np.ndarray, yaw: float) -> None:
         self.data.qpos[self._root_q : self._root_q + 3] = pos
