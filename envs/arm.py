@@ -8,11 +8,20 @@ An ``ArmSpec`` names the arm's joints, actuators, TCP site, gripper and per-step
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
+
+
+def resolve_meshes(spec: mujoco.MjSpec, prefix: str, mesh_dir: Path) -> None:
+    """Point the meshes named ``prefix*`` at the shipped files in ``mesh_dir`` (a converted
+    robot's XML names its mesh files by file name only)."""
+    for mesh in spec.meshes:
+        if mesh.name.startswith(prefix):
+            mesh.file = str(mesh_dir / Path(mesh.file).name)
 
 
 @dataclass(frozen=True)

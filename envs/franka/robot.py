@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.assets import ASSETS_DIR
+from crossformer_bench.envs import arm
 from crossformer_bench.envs.arm import ArmSpec
 
 MESH_DIR = ASSETS_DIR / "franka_panda" / "meshes"
@@ -41,6 +40,4 @@ POSTURE = np.array([0.0, np.nan, 0.0, np.nan, 0.0, np.nan, np.nan])
 
 def resolve_meshes(spec: mujoco.MjSpec) -> None:
     """Point the Panda's mesh files at the shipped assets (XML names them by file name only)."""
-    for mesh in spec.meshes:
-        if mesh.name.startswith("panda_"):
-            mesh.file = str(MESH_DIR / Path(mesh.file).name)
+    arm.resolve_meshes(spec, "panda_", MESH_DIR)

@@ -9,7 +9,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.assets import ASSETS_DIR
-from crossformer_bench.envs.arm import ArmSpec
+from crossformer_bench.envs.arm import ArmSpec, resolve_meshes
 
 XML_DIR = Path(__file__).parent / "xmls"
 MESH_DIR = ASSETS_DIR / "kuka_iiwa" / "meshes"
@@ -44,9 +44,7 @@ POSTURE = np.array([0.0, np.nan, 0.0, np.nan, 0.0, np.nan, np.nan])
 def build_spec(xml_file: str) -> mujoco.MjSpec:
     """The task's scene with the iiwa's mesh paths resolved and the gripper on its flange."""
     spec = mujoco.MjSpec.from_file(str(XML_DIR / xml_file))
-    for mesh in spec.meshes:
-        if mesh.name.startswith("iiwa_"):
-            mesh.file = str(MESH_DIR / Path(mesh.file).name)
+    resolve_meshes(spec, "iiwa_", MESH_DIR)
     gripper = mujoco.MjSpec.from_file(str(XML_DIR / "gripper.xml"))
     spec.attach(gripper, prefix=GRIPPER, site=spec.site("iiwa_flange"))
     return spec

@@ -9,7 +9,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.assets import ASSETS_DIR
-from crossformer_bench.envs.arm import ArmSpec
+from crossformer_bench.envs.arm import ArmSpec, resolve_meshes
 
 XML_DIR = Path(__file__).parent / "xmls"
 MESH_DIR = ASSETS_DIR / "xarm6" / "meshes"
@@ -41,7 +41,5 @@ HOME_Q_GUESS = np.array([0.0, -0.3, -0.9, 0.0, 1.2, 0.0])
 def build_spec(xml_file: str) -> mujoco.MjSpec:
     """The task's scene with the xArm's mesh paths resolved (the XML names files only)."""
     spec = mujoco.MjSpec.from_file(str(XML_DIR / xml_file))
-    for mesh in spec.meshes:
-        if mesh.name.startswith("xarm_"):
-            mesh.file = str(MESH_DIR / Path(mesh.file).name)
+    resolve_meshes(spec, "xarm_", MESH_DIR)
     return spec
