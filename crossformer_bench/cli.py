@@ -124,7 +124,14 @@ def evaluate_cmd(
         typer.Option(help="Output folder; default results/<policy>-<protocol>. Reruns resume."),
     ] = None,
     workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
-    image_size: Annotated[int, typer.Option(min=8, help="Camera image size (pixels).")] = 128,
+    image_size: Annotated[
+        int | None,
+        typer.Option(
+            min=8,
+            help="Camera image size (pixels); default 128, or the size a --checkpoint was "
+            "trained at (another size is refused).",
+        ),
+    ] = None,
     name: Annotated[
         str | None, typer.Option(help="Submission name in submission.csv; default the --out name.")
     ] = None,
@@ -157,6 +164,7 @@ def evaluate_cmd(
         raise typer.BadParameter(
             f"policy {policy!r} takes no checkpoint", param_hint="--checkpoint"
         )
+    image_size = _image_size(policy, checkpoint, image_size)
     proto = PROTOCOLS[protocol]
     wanted = [v for item in (suite or []) + (env_ids or []) for v in item.split(",") if v]
     specs, missing = _resolve_suite(wanted or ["paper"])
@@ -220,6 +228,26 @@ def evaluate_cmd(
     )
 
 
+def _image_size(policy: str, checkpoint: Path | None, asked: int | None) -> int:
+    """The evaluation's image size: a checkpoint's training size (a policy trained at one size
+    never silently sees another), else ``asked`` or 128."""
+    trained_at = getattr(POLICIES[policy], "checkpoint_image_size", None)
+    if checkpoint is None or trained_at is None:
+        return asked or 128
+    from crossformer_bench.policies.checkpoint import CheckpointError
+
+    try:
+        size = trained_at(checkpoint)
+    except CheckpointError as e:
+        raise typer.BadParameter(str(e), param_hint="--checkpoint") from None
+    if asked is not None and asked != size:
+        raise typer.BadParameter(
+            f"{checkpoint} was trained at {size} px; evaluating it at {asked} px is refused",
+            param_hint="--image-size",
+        )
+    return size
+
+
 EXPERT_TRAINERS = ("go1",)
 
 
@@ -253,6 +281,93 @@ def train_expert_cmd(
     if ship:
         dest = go1_train.ship(run)
         console.print(f"Shipped the expert to {dest}/")
+
+
+@app.command("train")
+def train_cmd(
+    data: Annotated[Path, typer.Option(exists=True, help="A mixture folder (from `generate`).")],
+    out: Annotated[Path, typer.Option(help="Run folder (checkpoints, logs, learning curve).")],
+    policy: Annotated[str, typer.Option(help="Trainable policy: crossformer.")] = "crossformer",
+    config: Annotated[
+        str, typer.Option(help="Model config (see `crossformer-bench configs`).")
+    ] = "cpu",
+    mixture: Annotated[
+        str, typer.Option(help="crossformer_paper, uniform or single:<dataset>.")
+    ] = "crossformer_paper",
+    steps: Annotated[int, typer.Option(min=1, help="Total optimizer steps.")] = 20000,
+    batch_size: Annotated[int, typer.Option(min=1)] = 32,
+    lr: Annotated[float, typer.Option(min=0.0, help="Peak learning rate.")] = 3e-4,
+    warmup: Annotated[int, typer.Option(min=0, help="Linear warmup steps.")] = 1000,
+    layout: Annotated[
+        str, typer.Option(help="per_head (one head a batch) or padded (every group a sample).")
+    ] = "per_head",
+    val_every: Annotated[
+        int, typer.Option(min=1, help="Validate (and keep the best) every N steps.")
+    ] = 500,
+    checkpoint_minutes: Annotated[
+        float, typer.Option(min=0.1, help="Save the training state this often.")
+    ] = 5.0,
+    workers: Annotated[int, typer.Option(min=0, help="DataLoader worker processes.")] = 1,
+    seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
+    device: Annotated[str, typer.Option(help="auto (CUDA if present), cpu or cuda.")] = "auto",
+    resume: Annotated[bool, typer.Option(help="Continue the run in --out from last/.")] = False,
+) -> None:
+    """Train a learned policy on a data mixture (shared trainer; see README, "Training")."""
+    from crossformer_bench.data.format import DatasetError
+    from crossformer_bench.training import TrainConfig, train
+
+    try:
+        cfg = TrainConfig(
+            out=str(out),
+            data=str(data),
+            policy=policy,
+            config=config,
+            mixture=mixture,
+            steps=steps,
+            batch_size=batch_size,
+            lr=lr,
+            warmup=warmup,
+            layout=layout,
+            val_every=val_every,
+            checkpoint_minutes=checkpoint_minutes,
+            workers=workers,
+            seed=seed,
+            device=device,
+        )
+        run = train(cfg, resume=resume)
+    except (ValueError, FileExistsError, FileNotFoundError, DatasetError) as e:
+        err_console.print(f"[red]error:[/] {e}")
+        raise typer.Exit(1) from None
+    console.print(
+        f"Wrote {run}/: best/ (the checkpoint), last/, metrics.csv, learning_curve.png, tb/"
+    )
+
+
+@app.command("configs")
+def configs_cmd() -> None:
+    """Each learned policy's named configs with their parameter counts."""
+    import torch
+
+    from crossformer_bench.policies import LEARNED
+
+    table = Table(title="learned policy configs")
+    for col in ("policy", "config", "parameters", "image px", "window", "layers", "width"):
+        table.add_column(col, no_wrap=True)
+    for learned in LEARNED.values():
+        for name in learned.configs:
+            cfg = learned.get_config(name)
+            with torch.device("meta"):
+                n = sum(p.numel() for p in learned.build_model(cfg).parameters())
+            table.add_row(
+                learned.name,
+                name,
+                f"{n / 1e6:.2f}M",
+                str(cfg.image_size),
+                str(cfg.window),
+                str(cfg.layers),
+                str(cfg.token_dim),
+            )
+    console.print(table)
 
 
 def _print_mixture(mixture, roots: dict[str, Path] | None = None) -> None:

@@ -21,6 +21,8 @@ IMAGE_KEYS = (IMAGE_PRIMARY, IMAGE_HIGH, IMAGE_NAV, IMAGE_LEFT_WRIST, IMAGE_RIGH
 # Navigation: the current subgoal's image from the topological map, refreshed every step, so it
 # travels in the observation (the reset ``info["task"]`` holds the first one).
 GOAL_IMAGE_NAV = "goal_image_nav"
+# Views whose goal image travels in the observation, one per step (view -> observation key).
+STEP_GOALS = MappingProxyType({IMAGE_NAV: GOAL_IMAGE_NAV})
 PROPRIO_DIMS = MappingProxyType({PROPRIO_BIMANUAL: 14, PROPRIO_QUADRUPED: 59})
 
 # Task keys: they travel in the reset ``info["task"]`` dict, not in the observation (see README,

@@ -1,12 +1,22 @@
-"""Every policy behind one interface (``Policy``), and the registry the CLI reads."""
+"""Every policy behind one interface (``Policy``), and the registries the CLI reads.
+
+``POLICIES`` builds any policy for an env; ``LEARNED`` names the policies the shared trainer
+(``crossformer-bench train``) can train, with their configs and model classes.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import gymnasium as gym
 
 from crossformer_bench.policies.base import ChunkExecutor, Policy
+from crossformer_bench.policies.crossformer.configuration import CONFIGS as CROSSFORMER_CONFIGS
+from crossformer_bench.policies.crossformer.configuration import get_config as crossformer_config
+from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
+from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
 from crossformer_bench.policies.random_policy import RandomPolicy
 from crossformer_bench.policies.scripted import ScriptedPolicy
 
@@ -15,6 +25,24 @@ POLICIES: dict[str, Callable[..., Policy]] = {
     # Each env's reference expert (scripted, or the RL expert for Go1): the same policy.
     "expert": ScriptedPolicy,
     "random": RandomPolicy,
+    "crossformer": CrossFormerPolicy,
+}
+
+
+@dataclass(frozen=True)
+class LearnedPolicy:
+    """A trainable policy: its named configs and how to build its model from one."""
+
+    name: str
+    configs: tuple[str, ...]
+    get_config: Callable[..., Any]
+    build_model: Callable[[Any], Any]
+
+
+LEARNED: dict[str, LearnedPolicy] = {
+    "crossformer": LearnedPolicy(
+        "crossformer", tuple(CROSSFORMER_CONFIGS), crossformer_config, CrossFormerModel
+    ),
 }
 
 
@@ -29,4 +57,22 @@ def make_policy(name: str, env: gym.Env, **kwargs) -> Policy:
     return factory(env, **kwargs)
 
 
-__all__ = ["POLICIES", "ChunkExecutor", "Policy", "make_policy"]
+def get_learned(name: str) -> LearnedPolicy:
+    """The trainable policy ``name``; an unknown name lists the valid ones."""
+    try:
+        return LEARNED[name]
+    except KeyError:
+        raise ValueError(
+            f"unknown trainable policy {name!r}; valid: {', '.join(LEARNED)}"
+        ) from None
+
+
+__all__ = [
+    "LEARNED",
+    "POLICIES",
+    "ChunkExecutor",
+    "LearnedPolicy",
+    "Policy",
+    "get_learned",
+    "make_policy",
+]

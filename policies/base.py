@@ -37,6 +37,10 @@ class Policy(ABC):
     def act(self, observation: dict[str, Any]) -> np.ndarray:
         """Return the next action chunk, shape ``(horizon, action_dim)``."""
 
+    def chunk_execution(self) -> dict[str, Any]:
+        """``ChunkExecutor`` arguments for this policy's chunks; default: run each chunk whole."""
+        return {"mode": "receding", "execute": None}
+
     def close(self) -> None:  # noqa: B027 - optional hook, most policies hold nothing
         """Release resources (models, renderers); the default holds none."""
 

@@ -9,18 +9,25 @@ proportion to its mixture weight. A sample for frame ``t`` (the CrossFormer/Octo
   ``timestep_pad_mask`` False there; a key the embodiment lacks is zeros with its entry of
   ``pad_mask_dict`` False. Proprio is normalised by the dataset's statistics.
 - ``task``: ``language_instruction`` and goal images keyed like the cameras, the goal being a
-  uniformly drawn future frame of the same episode (hindsight relabelling); when an episode has
-  both, one of them is masked at random (``task["pad_mask_dict"]``) so either can condition the
-  policy.
+  uniformly drawn future frame of the same episode (hindsight relabelling). A view whose episode
+  recorded its goal per step (navigation's ``goal_image_nav``: the topological map's next
+  subgoal, which is what evaluation gives the policy) takes that step's recorded goal instead.
+  When an episode has both language and a goal, one of them is masked at random
+  (``task["pad_mask_dict"]``) so either can condition the policy.
 - ``action``: for each window step, the head's action chunk (past the episode's end the last
   action repeated), normalised by the dataset's statistics, padded to the largest chunk and action
   dimension of the mixture; ``action_pad_mask`` marks the real entries.
 - ``head_mask``: one-hot over ``spec.HEADS``, and ``dataset`` the dataset's index.
+
+``split`` holds out a fixed share of each dataset's episodes (``"val"``) from the rest
+(``"train"``), chosen by a permutation seeded by the dataset's name, so the split is the same in
+every run and checkpoint selection never sees its own training episodes.
 """
 
 from __future__ import annotations
 
 import os
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,6 +47,8 @@ from crossformer_bench.data.format import (
 from crossformer_bench.data.mixture import Mixture
 
 HEAD_NAMES = tuple(spec.HEADS)
+SPLITS = ("train", "val")
+VAL_FRACTION = 0.05
 
 
 @dataclass
@@ -54,7 +63,22 @@ class _Source:
     frames: int
 
 
-def _load_source(name: str, root: Path, verify: bool) -> _Source:
+def split_episodes(name: str, n: int, split: str | None, val_fraction: float) -> list[int]:
+    """The episode numbers of ``split`` among ``n``: ``val`` is ``round(val_fraction * n)``
+    (at least 1 when n >= 2) of them, drawn by a permutation seeded by the dataset's name."""
+    if split is None:
+        return list(range(n))
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {SPLITS} or None, got {split!r}")
+    n_val = max(1, round(val_fraction * n)) if n >= 2 and val_fraction > 0 else 0
+    order = np.random.default_rng(zlib.crc32(name.encode())).permutation(n)
+    val = set(order[:n_val].tolist())
+    return [i for i in range(n) if (i in val) == (split == "val")]
+
+
+def _load_source(
+    name: str, root: Path, verify: bool, split: str | None, val_fraction: float
+) -> _Source:
     manifest = read_manifest(root)
     if manifest.get("dataset") != name:
         raise DatasetError(f"{root}: holds dataset {manifest.get('dataset')!r}, not {name!r}")
@@ -67,11 +91,16 @@ def _load_source(name: str, root: Path, verify: bool) -> _Source:
         with open_shard(root / shard["file"]) as f:
             for demo, g in f["data"].items():
                 episodes.append((shard["file"], demo, int(g.attrs["num_samples"])))
+    keep = split_episodes(name, len(episodes), split, val_fraction)
+    episodes = [episodes[i] for i in keep]
+    if not episodes:
+        raise DatasetError(f"{root}: no episode in split {split!r} ({len(keep)} of them)")
     emb = spec.EMBODIMENTS[get_dataset(name).embodiment]
     return _Source(name, root, emb, episodes, read_stats(root), sum(e[2] for e in episodes))
 
 
-def _norm(stats: dict) -> tuple[np.ndarray, np.ndarray]:
+def norm_params(stats: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and std of one key's statistics, a near-zero std replaced by 1 (a constant entry)."""
     mean = np.asarray(stats["mean"], dtype=np.float32)
     std = np.asarray(stats["std"], dtype=np.float32)
     return mean, np.where(std < 1e-6, 1.0, std).astype(np.float32)
@@ -82,7 +111,8 @@ class TrainingWindows(Dataset):
 
     ``roots`` maps each dataset of ``mixture`` to its folder. ``seed`` fixes the relabelling and
     masking draws of each index, so a sample is the same in any worker. ``verify`` checks the
-    shards' checksums first.
+    shards' checksums first. ``split`` (``"train"``, ``"val"`` or None for all) picks episodes as
+    ``split_episodes`` says.
     """
 
     def __init__(
@@ -92,6 +122,8 @@ class TrainingWindows(Dataset):
         window: int = 5,
         seed: int = 0,
         verify: bool = True,
+        split: str | None = None,
+        val_fraction: float = VAL_FRACTION,
     ):
         if window < 1:
             raise ValueError(f"window must be >= 1, got {window}")
@@ -99,7 +131,10 @@ class TrainingWindows(Dataset):
         if missing:
             raise ValueError(f"mixture {mixture.name!r} needs datasets with no folder: {missing}")
         self.mixture, self.window, self.seed = mixture, window, seed
-        self.sources = [_load_source(n, Path(roots[n]), verify) for n in mixture.weights]
+        self.split = split
+        self.sources = [
+            _load_source(n, Path(roots[n]), verify, split, val_fraction) for n in mixture.weights
+        ]
         self.weights = [mixture.weights[s.name] for s in self.sources]
         heads = [spec.HEADS[s.embodiment.head] for s in self.sources]
         self.chunk = max(h.chunk for h in heads)
@@ -123,6 +158,10 @@ class TrainingWindows(Dataset):
         """Per-frame sampling weights: each dataset's mixture weight spread over its frames."""
         per_source = [w / s.frames for w, s in zip(self.weights, self.sources, strict=True)]
         return torch.tensor([per_source[si] for si, _, _ in self._index], dtype=torch.double)
+
+    def head_of(self, index: int) -> str:
+        """The action head of frame ``index``'s embodiment."""
+        return self.sources[self._index[index][0]].embodiment.head
 
     def _group(self, si: int, ei: int):
         """The episode's HDF5 group, its file opened (and the group looked up) once a process."""
@@ -161,11 +200,11 @@ class TrainingWindows(Dataset):
         """The episode's normalised actions and proprio, read once and kept (they are small)."""
         key = (si, ei)
         if key not in self._cache:
-            mean, std = _norm(s.stats["actions"])
+            mean, std = norm_params(s.stats["actions"])
             actions = ((g["actions"][()] - mean) / std).astype(np.float32)
             proprio = None
             if s.embodiment.proprio:
-                pm, ps = _norm(s.stats[s.embodiment.proprio])
+                pm, ps = norm_params(s.stats[s.embodiment.proprio])
                 proprio = ((g["obs"][s.embodiment.proprio][()] - pm) / ps).astype(np.float32)
             self._cache[key] = (actions, proprio)
         return self._cache[key]
@@ -202,7 +241,12 @@ class TrainingWindows(Dataset):
         goal_t = int(rng.integers(t, n))
         task, task_mask = {}, {}
         for k in self.image_keys:
-            task[k] = g["obs"][k][goal_t] if k in emb.cameras else self._image_zeros(1)[0]
+            if k not in emb.cameras:
+                task[k] = self._image_zeros(1)[0]
+            elif k in spec.STEP_GOALS and spec.STEP_GOALS[k] in g["obs"]:
+                task[k] = g["obs"][spec.STEP_GOALS[k]][t]
+            else:
+                task[k] = g["obs"][k][goal_t]
             task_mask[k] = k in emb.cameras
         language = str(g.attrs.get("language_instruction", ""))
         task["language_instruction"] = language

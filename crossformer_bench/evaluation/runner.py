@@ -212,7 +212,8 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
             )
         env = gym.make(spec.id, image_size=cfg.image_size)
         kwargs = {"checkpoint": cfg.checkpoint} if cfg.checkpoint else {}
-        cache[spec.id] = (env, ChunkExecutor(make_policy(cfg.policy, env, **kwargs)))
+        policy = make_policy(cfg.policy, env, **kwargs)
+        cache[spec.id] = (env, ChunkExecutor(policy, **policy.chunk_execution()))
     env, executor = cache[spec.id]
     start = time.perf_counter()
     obs, info = env.reset(seed=job.seed)

@@ -1,0 +1,134 @@
+"""From training windows to model batches: the batch samplers of the two layouts, image
+augmentation, and the step that embeds instructions and moves a batch to the device.
+
+Layouts (``bench/train_speed.py`` measures both):
+
+- ``per_head``: each batch is drawn from one head's datasets, the head picked by its share of the
+  mixture weight, and the model builds only that head's token groups;
+- ``padded``: each batch mixes every dataset by weight and every sample carries every token group
+  (the paper's layout: missing groups are zeros with their masks off).
+
+Batch ``k`` of a run is drawn from ``(seed, k)`` alone, so a resumed run draws the same batches
+as an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+from torch.utils.data import Sampler
+
+from crossformer_bench import spec
+from crossformer_bench.data.windows import TrainingWindows
+from crossformer_bench.policies.language import LanguageEncoder
+
+LAYOUTS = ("per_head", "padded")
+
+
+class MixtureBatchSampler(Sampler[list[int]]):
+    """Yields batches ``start .. stop - 1`` of frame indices (see the module docstring)."""
+
+    def __init__(
+        self,
+        windows: TrainingWindows,
+        batch_size: int,
+        layout: str,
+        seed: int,
+        start: int,
+        stop: int,
+    ):
+        if layout not in LAYOUTS:
+            raise ValueError(f"layout must be one of {LAYOUTS}, got {layout!r}")
+        self.batch_size, self.layout, self.seed = batch_size, layout, seed
+        self.start, self.stop = start, stop
+        weights = windows.frame_weights().numpy()
+        heads = np.array([windows.head_of(i) for i in range(len(windows))])
+        self.groups = []  # (share of the mixture, frame indices, their probabilities)
+        pools = (
+            [np.arange(len(weights))]
+            if layout == "padded"
+            else [np.flatnonzero(heads == h) for h in spec.HEADS if (heads == h).any()]
+        )
+        for idx in pools:
+            w = weights[idx]
+            self.groups.append((w.sum(), idx, w / w.sum()))
+        self.shares = np.array([g[0] for g in self.groups]) / sum(g[0] for g in self.groups)
+
+    def __len__(self) -> int:
+        return max(0, self.stop - self.start)
+
+    def batch(self, k: int) -> list[int]:
+        rng = np.random.default_rng((self.seed, k))
+        _, idx, p = self.groups[rng.choice(len(self.groups), p=self.shares)]
+        return rng.choice(idx, size=self.batch_size, p=p).tolist()
+
+    def __iter__(self):
+        for k in range(self.start, self.stop):
+            yield self.batch(k)
+
+
+def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), jitter=0.2) -> None:
+    """Random resized crop and colour jitter (brightness, contrast, saturation), in place.
+
+    Images become floats in [0, 1]. Each sample draws one crop and one jitter, applied alike to
+    every timestep of a view and to its goal image, so motion and the goal stay consistent.
+    """
+    obs, task = batch["observation"], batch["task"]
+    for key in spec.IMAGE_KEYS:
+        if key not in obs:
+            continue
+        x = obs[key].float() / 255.0  # (B, W, H, W, 3)
+        b, w = x.shape[:2]
+        has_goal = key in task
+        frames = torch.cat([x, task[key].float()[:, None] / 255.0], 1) if has_goal else x
+        n = frames.shape[1]
+        s = torch.empty(b).uniform_(*scale, generator=generator).sqrt()
+        ratio = torch.empty(b).uniform_(math.log(0.9), math.log(1.1), generator=generator).exp()
+        sx, sy = (s * ratio.sqrt()).clamp(max=1.0), (s / ratio.sqrt()).clamp(max=1.0)
+        tx = (torch.rand(b, generator=generator) * 2 - 1) * (1 - sx)
+        ty = (torch.rand(b, generator=generator) * 2 - 1) * (1 - sy)
+        theta = torch.zeros(b, 2, 3)
+        theta[:, 0, 0], theta[:, 0, 2], theta[:, 1, 1], theta[:, 1, 2] = sx, tx, sy, ty
+        imgs = frames.flatten(0, 1).permute(0, 3, 1, 2)  # (B*n, 3, H, W)
+        grid = F.affine_grid(theta.repeat_interleave(n, 0), list(imgs.shape), align_corners=False)
+        imgs = F.grid_sample(
+            imgs, grid, mode="bilinear", padding_mode="border", align_corners=False
+        )
+        bright, contrast, sat = (
+            1 + (torch.rand(3, b, generator=generator) * 2 - 1) * jitter
+        ).repeat_interleave(n, 1)[:, :, None, None, None]
+        gray = (imgs * torch.tensor([0.299, 0.587, 0.114])[None, :, None, None]).sum(1, True)
+        imgs = imgs * bright
+        imgs = (imgs - gray.mean((2, 3), True)) * contrast + gray.mean((2, 3), True)
+        imgs = (imgs - gray) * sat + gray
+        imgs = imgs.clamp(0, 1).permute(0, 2, 3, 1).reshape(b, n, *x.shape[2:])
+        obs[key] = imgs[:, :w]
+        if has_goal:
+            task[key] = imgs[:, w]
+
+
+def to_model_batch(
+    batch: dict,
+    language: LanguageEncoder,
+    device: torch.device,
+    augment: torch.Generator | None = None,
+) -> dict:
+    """A collated windows batch -> the model's input: instructions embedded, images augmented
+    (when ``augment`` is a generator), tensors on ``device``."""
+    task = dict(batch["task"])
+    task["language_embedding"] = torch.from_numpy(
+        language.embed(task.pop(spec.LANGUAGE_INSTRUCTION))
+    )
+    out = {**batch, "task": task, "observation": dict(batch["observation"])}
+    if augment is not None:
+        augment_images(out, augment)
+
+    def move(x):
+        if isinstance(x, dict):
+            return {k: move(v) for k, v in x.items()}
+        return x.to(device, non_blocking=True) if isinstance(x, torch.Tensor) else x
+
+    return move(out)

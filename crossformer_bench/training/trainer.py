@@ -1,0 +1,416 @@
+"""The one trainer every learned policy uses: loop, schedule, validation, checkpoints, logs.
+
+``train(TrainConfig)`` trains a learned policy (``policies.LEARNED``) on a mixture's training
+windows and writes a run folder::
+
+    run.json            the whole configuration (a resumed run must match it, steps aside)
+    last/               the training state: model and optimizer as safetensors, state.json
+    best/               the checkpoint of the lowest validation action MSE (what ships)
+    metrics.csv         step, wall time, split, metric, value: the learning curve as data
+    learning_curve.png  training loss and validation MSE against steps
+    tb/                 TensorBoard event files
+
+AdamW, linear warmup then inverse-square-root decay, weight decay, gradient clipping, random
+resized crop and colour jitter. CUDA when present (bfloat16 autocast there), the CPU otherwise,
+with the same code. ``resume=True`` continues from ``last/``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch.utils.data import DataLoader
+from tqdm import tqdm
+
+from crossformer_bench.data.format import dataset_roots, read_manifest, read_stats
+from crossformer_bench.data.mixture import get_mixture
+from crossformer_bench.data.windows import TrainingWindows, collate_windows
+from crossformer_bench.fileio import atomic_write, config_diff
+from crossformer_bench.policies.checkpoint import save_checkpoint
+from crossformer_bench.policies.language import LanguageEncoder
+from crossformer_bench.training.batching import LAYOUTS, MixtureBatchSampler, to_model_batch
+
+RUN_FILE = "run.json"
+METRICS_FILE = "metrics.csv"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training run. ``model_overrides`` are fields of the policy's config (e.g. layers)."""
+
+    out: str
+    data: str
+    policy: str = "crossformer"
+    config: str = "cpu"
+    mixture: str = "crossformer_paper"
+    steps: int = 20000
+    batch_size: int = 32
+    lr: float = 3e-4
+    warmup: int = 1000
+    weight_decay: float = 0.1
+    grad_clip: float = 1.0
+    layout: str = "per_head"
+    val_every: int = 500
+    val_batches: int = 8
+    checkpoint_minutes: float = 5.0
+    log_every: int = 50
+    workers: int = 1
+    seed: int = 0
+    device: str = "auto"
+    augment: bool = True
+    model_overrides: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self):
+        if self.layout not in LAYOUTS:
+            raise ValueError(f"TrainConfig.layout = {self.layout!r}: must be one of {LAYOUTS}")
+        for name in ("steps", "batch_size", "val_every", "val_batches", "log_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"TrainConfig.{name} = {getattr(self, name)}: must be >= 1")
+        if self.warmup < 0 or self.lr <= 0 or self.workers < 0:
+            raise ValueError("TrainConfig: warmup and workers must be >= 0 and lr > 0")
+
+    def identity(self) -> dict[str, Any]:
+        """What a resumed run must share with the run it continues (all but the step count,
+        the logging cadence, the workers and the device)."""
+        d = asdict(self)
+        for k in ("steps", "checkpoint_minutes", "log_every", "workers", "device", "out"):
+            d.pop(k)
+        d["model_overrides"] = [list(p) for p in self.model_overrides]
+        return d
+
+
+def lr_lambda(warmup: int):
+    """Linear warmup to 1, then ``sqrt(warmup / step)`` (the paper's reciprocal square root)."""
+
+    def f(step: int) -> float:
+        s = step + 1
+        if warmup and s < warmup:
+            return s / warmup
+        return math.sqrt(max(warmup, 1) / s)
+
+    return f
+
+
+def pick_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def _mixture_roots(data: str, mixture_name: str):
+    roots = dataset_roots(Path(data))
+    mixture = get_mixture(mixture_name)
+    missing = [n for n in mixture.weights if n not in roots]
+    if missing:
+        mixture = mixture.restricted(roots)  # raises when none is there
+        print(f"note: {data} lacks {missing}; training on {list(mixture.weights)}, renormalised")
+    return {n: roots[n] for n in mixture.weights}, mixture
+
+
+def _instructions(roots: dict[str, Path]) -> list[str]:
+    """Every instruction of the datasets' episodes (each dataset's manifest lists them)."""
+    import h5py
+
+    texts = set()
+    for root in roots.values():
+        for shard in read_manifest(root)["shards"]:
+            with h5py.File(root / shard["file"], "r") as f:
+                for g in f["data"].values():
+                    texts.add(str(g.attrs.get("language_instruction", "")))
+    return sorted(t for t in texts if t)
+
+
+# -- training state (our own run folder; safetensors and JSON, no pickle) -------------------------
+def _save_state(path: Path, model, optimizer, scheduler, state: dict) -> None:
+    from safetensors.torch import save_file
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=".last.", suffix=".tmp"))
+    opt = optimizer.state_dict()
+    tensors = {}
+    for pid, st in opt["state"].items():
+        for k, v in st.items():
+            tensors[f"{pid}.{k}"] = v if torch.is_tensor(v) else torch.tensor(v)
+    save_file(
+        {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()},
+        str(tmp / "model.safetensors"),
+    )
+    save_file(
+        {k: v.cpu().contiguous() for k, v in tensors.items()}, str(tmp / "optimizer.safetensors")
+    )
+    meta = {**state, "param_groups": opt["param_groups"], "scheduler": scheduler.state_dict()}
+    (tmp / "state.json").write_text(json.dumps(meta, indent=1))
+    old = path.with_name(".last.old")
+    shutil.rmtree(old, ignore_errors=True)
+    if path.exists():
+        os.replace(path, old)
+    os.replace(tmp, path)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _load_state(path: Path, model, optimizer, scheduler) -> dict:
+    from safetensors.torch import load_file
+
+    meta = json.loads((path / "state.json").read_text())
+    model.load_state_dict(load_file(str(path / "model.safetensors")))
+    flat = load_file(str(path / "optimizer.safetensors"))
+    state: dict[int, dict] = {}
+    for key, v in flat.items():
+        pid, name = key.split(".", 1)
+        state.setdefault(int(pid), {})[name] = v
+    optimizer.load_state_dict({"state": state, "param_groups": meta.pop("param_groups")})
+    scheduler.load_state_dict(meta.pop("scheduler"))
+    return meta
+
+
+# -- logging ------------------------------------------------------------------------------------
+class _Log:
+    """metrics.csv (long format) and TensorBoard, both appended as the run goes."""
+
+    def __init__(self, out: Path):
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.path = out / METRICS_FILE
+        new = not self.path.exists()
+        self.file = self.path.open("a", newline="")
+        self.csv = csv.writer(self.file)
+        if new:
+            self.csv.writerow(["step", "wall_s", "split", "metric", "value"])
+        self.tb = SummaryWriter(str(out / "tb"))
+
+    def write(self, step: int, wall: float, split: str, metrics: dict[str, float]) -> None:
+        for k, v in metrics.items():
+            self.csv.writerow([step, f"{wall:.1f}", split, k, f"{v:.6g}"])
+            self.tb.add_scalar(f"{split}/{k}", v, step)
+        self.file.flush()
+
+    def close(self) -> None:
+        self.file.close()
+        self.tb.close()
+
+
+def plot_learning_curve(out: Path) -> Path:
+    """``learning_curve.png`` from ``metrics.csv``: train loss and validation MSE per step."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    series: dict[tuple[str, str], list[tuple[int, float]]] = {}
+    with (out / METRICS_FILE).open() as f:
+        for row in csv.DictReader(f):
+            series.setdefault((row["split"], row["metric"]), []).append(
+                (int(row["step"]), float(row["value"]))
+            )
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for (split, metric), pts in sorted(series.items()):
+        ax = (
+            axes[0]
+            if split == "train" and metric.startswith(("loss", "l1/"))
+            else (axes[1] if split == "val" and metric.startswith("mse") else None)
+        )
+        if ax is None:
+            continue
+        pts.sort()
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], label=metric, lw=1)
+    axes[0].set(title="training L1 (normalised actions)", xlabel="step", yscale="log")
+    axes[1].set(title="validation action MSE (normalised)", xlabel="step", yscale="log")
+    for ax in axes:
+        ax.legend(fontsize=7)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = out / "learning_curve.png"
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+# -- the loop -----------------------------------------------------------------------------------
+@torch.no_grad()
+def validate(model, batches: list[dict], all_groups: bool) -> dict[str, float]:
+    """Action MSE (normalised) per head and overall, over fixed validation batches."""
+    model.eval()
+    sums: dict[str, list[float]] = {}
+    for batch in batches:
+        _, metrics = model(batch, all_groups=all_groups)
+        for k, v in metrics.items():
+            if k.startswith("mse/"):
+                sums.setdefault(k, []).append(v)
+    model.train()
+    out = {k: float(np.mean(v)) for k, v in sums.items()}
+    out["mse"] = float(np.mean([np.mean(v) for v in sums.values()])) if sums else float("nan")
+    return out
+
+
+def train(cfg: TrainConfig, resume: bool = False) -> Path:
+    """Run (or continue) training; returns the run folder. See the module docstring."""
+    from crossformer_bench.policies import get_learned
+
+    learned = get_learned(cfg.policy)
+    out = Path(cfg.out)
+    run_file = out / RUN_FILE
+    if resume:
+        if not (out / "last").exists():
+            raise FileNotFoundError(f"{out}: nothing to resume (no last/ checkpoint)")
+        diff = config_diff(json.loads(run_file.read_text()).get("identity", {}), cfg.identity())
+        if diff:
+            raise ValueError(f"{run_file}: --resume with a different run ({'; '.join(diff)})")
+    elif run_file.exists():
+        raise FileExistsError(f"{out} holds a run already: pass --resume, or another --out")
+    torch.manual_seed(cfg.seed)
+    device = pick_device(cfg.device)
+    model_cfg = learned.get_config(cfg.config, **dict(cfg.model_overrides))
+    model = learned.build_model(model_cfg).to(device)
+    roots, mixture = _mixture_roots(cfg.data, cfg.mixture)
+    train_windows = TrainingWindows(
+        roots, mixture, window=model_cfg.window, seed=cfg.seed, split="train"
+    )
+    val_windows = TrainingWindows(
+        roots, mixture, window=model_cfg.window, seed=cfg.seed + 1, split="val", verify=False
+    )
+    stats = {n: read_stats(r) for n, r in roots.items()}
+    image_size = {read_manifest(r)["generator"]["args"]["image_size"] for r in roots.values()}
+    if image_size != {model_cfg.image_size}:
+        raise ValueError(
+            f"the data's images are {sorted(image_size)} px, config "
+            f"{cfg.config!r} takes {model_cfg.image_size} px"
+        )
+    language = LanguageEncoder()
+    lang_cache = out / "language.safetensors"
+    if lang_cache.exists():
+        language = LanguageEncoder.load(lang_cache)
+    language.embed(_instructions(roots))
+    out.mkdir(parents=True, exist_ok=True)
+    language.save(lang_cache)
+
+    decay = [p for n, p in model.named_parameters() if p.ndim >= 2 and "position" not in n]
+    no_decay = [p for n, p in model.named_parameters() if p.ndim < 2 or "position" in n]
+    optimizer = torch.optim.AdamW(
+        [
+            {"params": decay, "weight_decay": cfg.weight_decay},
+            {"params": no_decay, "weight_decay": 0.0},
+        ],
+        lr=cfg.lr,
+    )
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(cfg.warmup))
+    state = {"step": 0, "best_val_mse": None, "best_step": None, "wall_s": 0.0}
+    if resume:
+        state = _load_state(out / "last", model, optimizer, scheduler)
+    else:
+        atomic_write(
+            run_file,
+            json.dumps(
+                {
+                    "identity": cfg.identity(),
+                    "config": asdict(cfg),
+                    "model_config": model_cfg.to_dict(),
+                    "datasets": {n: str(r) for n, r in roots.items()},
+                    "mixture": dict(mixture.weights),
+                    "device": str(device),
+                },
+                indent=2,
+            )
+            + "\n",
+        )
+    all_groups = cfg.layout == "padded"
+    amp = device.type == "cuda"
+
+    def loader(windows, seed, start, stop, workers):
+        sampler = MixtureBatchSampler(windows, cfg.batch_size, cfg.layout, seed, start, stop)
+        return DataLoader(
+            windows,
+            batch_sampler=sampler,
+            collate_fn=collate_windows,
+            num_workers=workers,
+            persistent_workers=False,
+        )
+
+    val_batches = [
+        to_model_batch(b, language, device)
+        for b in loader(val_windows, cfg.seed + 10_000, 0, cfg.val_batches, 0)
+    ]
+    augment = torch.Generator().manual_seed(cfg.seed * 7919 + state["step"])
+    log = _Log(out)
+    start_step, wall0, t0 = state["step"], state["wall_s"], time.perf_counter()
+    last_save = time.perf_counter()
+    meta_extra = {
+        "policy_config": cfg.config,
+        "mixture": cfg.mixture,
+        "layout": cfg.layout,
+        "mixture_weights": dict(mixture.weights),
+    }
+
+    def save_last(step):
+        state.update(step=step, wall_s=wall0 + time.perf_counter() - t0)
+        _save_state(out / "last", model, optimizer, scheduler, state)
+
+    bar = tqdm(
+        total=cfg.steps,
+        initial=start_step,
+        desc=f"train {cfg.policy}/{cfg.config}",
+        dynamic_ncols=True,
+    )
+    model.train()
+    step = start_step
+    try:
+        for batch in loader(train_windows, cfg.seed, start_step, cfg.steps, cfg.workers):
+            batch = to_model_batch(batch, language, device, augment if cfg.augment else None)
+            with torch.autocast(device.type, dtype=torch.bfloat16, enabled=amp):
+                loss, metrics = model(batch, all_groups=all_groups)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            grad_norm = torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+            optimizer.step()
+            scheduler.step()
+            step += 1
+            bar.update(1)
+            wall = wall0 + time.perf_counter() - t0
+            if step % cfg.log_every == 0:
+                metrics |= {"lr": scheduler.get_last_lr()[0], "grad_norm": float(grad_norm)}
+                log.write(step, wall, "train", metrics)
+                bar.set_postfix(loss=f"{metrics['loss']:.3f}")
+            if step % cfg.val_every == 0 or step == cfg.steps:
+                val = validate(model, val_batches, all_groups)
+                log.write(step, wall, "val", val)
+                best = state["best_val_mse"]
+                if best is None or val["mse"] < best:
+                    state.update(best_val_mse=val["mse"], best_step=step)
+                    save_checkpoint(
+                        out / "best",
+                        policy=cfg.policy,
+                        model_config=model_cfg.to_dict(),
+                        state_dict=model.state_dict(),
+                        stats=stats,
+                        language=language,
+                        extra={
+                            **meta_extra,
+                            "step": step,
+                            "val_mse": val["mse"],
+                            "train_wall_s": round(wall, 1),
+                        },
+                    )
+                plot_learning_curve(out)
+                bar.write(
+                    f"step {step}: val mse {val['mse']:.4f} (best {state['best_val_mse']:.4f} "
+                    f"at {state['best_step']})"
+                )
+            if time.perf_counter() - last_save > 60 * cfg.checkpoint_minutes:
+                save_last(step)
+                last_save = time.perf_counter()
+    finally:
+        bar.close()
+        if step > start_step:
+            save_last(step)
+        log.close()
+    return out

@@ -1,0 +1,204 @@
+"""Checkpoint folders of the learned policies: safetensors weights and JSON, never a pickle.
+
+A checkpoint is a folder::
+
+    config.json           format tag and version, policy, model config, image size, window,
+                          heads, datasets, training step and validation MSE, benchmark version,
+                          and the sha256 of the weights
+    model.safetensors     the weights
+    stats.json            per-dataset normalisation statistics (the training data's stats.json)
+    language.safetensors  embeddings of the training instructions (so evaluation needs no encoder)
+
+``load_checkpoint`` validates every file and raises ``CheckpointError`` naming the file and the
+problem (missing, truncated, corrupt, another policy's, not ours at all). ``save_checkpoint``
+writes the folder beside its destination and renames it into place, so an existing checkpoint is
+replaced only by a complete one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from crossformer_bench import __version__
+from crossformer_bench.policies.language import LanguageEncoder
+
+FORMAT = "crossformer-bench-checkpoint"
+FORMAT_VERSION = 1
+CONFIG_FILE = "config.json"
+MODEL_FILE = "model.safetensors"
+STATS_FILE = "stats.json"
+LANGUAGE_FILE = "language.safetensors"
+
+
+class CheckpointError(ValueError):
+    """A checkpoint folder is missing, corrupt, truncated, foreign or another policy's."""
+
+
+@dataclass
+class Checkpoint:
+    path: Path
+    meta: dict[str, Any]
+    state_dict: dict[str, torch.Tensor]
+    stats: dict[str, dict]
+    language: LanguageEncoder
+
+    @property
+    def model_config(self) -> dict[str, Any]:
+        return self.meta["model_config"]
+
+
+def _sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def save_checkpoint(
+    path: str | os.PathLike,
+    *,
+    policy: str,
+    model_config: dict[str, Any],
+    state_dict: dict[str, torch.Tensor],
+    stats: dict[str, dict],
+    language: LanguageEncoder,
+    extra: dict[str, Any] | None = None,
+) -> Path:
+    """Write a checkpoint folder at ``path`` (replacing one there only once this one is whole)."""
+    from safetensors.torch import save_file
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"))
+    try:
+        tensors = {k: v.detach().to("cpu").contiguous() for k, v in state_dict.items()}
+        save_file(tensors, str(tmp / MODEL_FILE))
+        (tmp / STATS_FILE).write_text(json.dumps(stats, indent=1) + "\n")
+        language.save(tmp / LANGUAGE_FILE)
+        meta = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "policy": policy,
+            "benchmark_version": __version__,
+            "model_config": model_config,
+            "image_size": model_config.get("image_size"),
+            "window": model_config.get("window"),
+            "heads": model_config.get("heads"),
+            "datasets": sorted(stats),
+            **(extra or {}),
+            "model_sha256": _sha256(tmp / MODEL_FILE),
+        }
+        (tmp / CONFIG_FILE).write_text(json.dumps(meta, indent=2) + "\n")
+        for f in tmp.iterdir():
+            with f.open("rb") as fh:
+                os.fsync(fh.fileno())
+        old = None
+        if path.exists():
+            old = path.with_name(f".{path.name}.old")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(path, old)
+        os.replace(tmp, path)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return path
+
+
+def read_meta(path: str | os.PathLike, policy: str | None = None) -> dict[str, Any]:
+    """The checkpoint's ``config.json``, checked to be ours (and ``policy``'s when given)."""
+    path = Path(path)
+    if not path.is_dir():
+        raise CheckpointError(
+            f"{path}: not a checkpoint folder (expected {CONFIG_FILE}, "
+            f"{MODEL_FILE}, {STATS_FILE}, {LANGUAGE_FILE} inside)"
+        )
+    cfg = path / CONFIG_FILE
+    try:
+        meta = json.loads(cfg.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CheckpointError(f"{cfg}: missing; {path} is not a checkpoint folder") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise CheckpointError(f"{cfg}: corrupt or not JSON ({e})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise CheckpointError(f"{cfg}: not a crossformer-bench checkpoint (a foreign file)")
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(
+            f"{cfg}: checkpoint format version {meta.get('format_version')!r}, this "
+            f"crossformer-bench reads {FORMAT_VERSION}"
+        )
+    if policy is not None and meta.get("policy") != policy:
+        raise CheckpointError(
+            f"{path}: a checkpoint of policy {meta.get('policy')!r}, not {policy!r}"
+        )
+    for key in ("model_config", "model_sha256"):
+        if key not in meta:
+            raise CheckpointError(f"{cfg}: no {key!r} entry")
+    return meta
+
+
+def load_checkpoint(path: str | os.PathLike, policy: str | None = None) -> Checkpoint:
+    """Read and validate a checkpoint folder (see the module docstring); never unpickles."""
+    from safetensors.torch import load_file
+
+    path = Path(path)
+    meta = read_meta(path, policy)
+    weights = path / MODEL_FILE
+    if not weights.is_file():
+        raise CheckpointError(f"{weights}: missing")
+    if _sha256(weights) != meta["model_sha256"]:
+        raise CheckpointError(
+            f"{weights}: corrupt or truncated (sha256 differs from {CONFIG_FILE})"
+        )
+    try:
+        state = load_file(str(weights))
+    except Exception as e:  # safetensors raises several types for a bad file
+        raise CheckpointError(f"{weights}: not a readable safetensors file ({e})") from None
+    stats_file = path / STATS_FILE
+    try:
+        stats = json.loads(stats_file.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CheckpointError(f"{stats_file}: missing") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise CheckpointError(f"{stats_file}: corrupt or not JSON ({e})") from None
+    if not isinstance(stats, dict) or not all(
+        isinstance(v, dict) and "actions" in v for v in stats.values()
+    ):
+        raise CheckpointError(f"{stats_file}: expected {{dataset: {{'actions': ...}}}}")
+    lang_file = path / LANGUAGE_FILE
+    if not lang_file.is_file():
+        raise CheckpointError(f"{lang_file}: missing")
+    try:
+        language = LanguageEncoder.load(lang_file)
+    except ValueError as e:
+        raise CheckpointError(str(e)) from None
+    return Checkpoint(path, meta, state, stats, language)
+
+
+def load_weights(model: torch.nn.Module, ckpt: Checkpoint) -> None:
+    """Load ``ckpt``'s weights into ``model``; any missing, extra or reshaped tensor is an error."""
+    own = model.state_dict()
+    missing = sorted(set(own) - set(ckpt.state_dict))
+    extra = sorted(set(ckpt.state_dict) - set(own))
+    shapes = [
+        f"{k} {tuple(ckpt.state_dict[k].shape)} != {tuple(v.shape)}"
+        for k, v in own.items()
+        if k in ckpt.state_dict and ckpt.state_dict[k].shape != v.shape
+    ]
+    if missing or extra or shapes:
+        raise CheckpointError(
+            f"{ckpt.path / MODEL_FILE}: weights do not fit the model of {CONFIG_FILE} "
+            f"(missing {missing[:5]}, unexpected {extra[:5]}, shapes {shapes[:5]})"
+        )
+    model.load_state_dict(ckpt.state_dict)

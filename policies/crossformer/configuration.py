@@ -1,0 +1,254 @@
+"""The CrossFormer policy's typed config and its named sizes (``paper``, ``cpu``, ``tiny``).
+
+A config fixes the architecture (encoders, transformer, token groups) and how each head's chunks
+are executed; the training hyperparameters live in ``crossformer_bench.training.TrainConfig``.
+Configs are frozen and validated in ``__post_init__`` with messages that name the field.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, replace
+from types import MappingProxyType
+from typing import Any
+
+from crossformer_bench import spec
+
+
+# The observation views and the image encoder each one goes through (the paper's four encoders:
+# workspace, egocentric navigation, left and right wrist). Views of one type share weights across
+# embodiments: ``image_primary`` (single arms) and ``image_high`` (ALOHA) are both workspace
+# views. ``film``: FiLM-conditioned on the language embedding; ``goal``: the task's goal image
+# is stacked on the observation's channels.
+@dataclass(frozen=True)
+class ViewSpec:
+    key: str
+    group: str
+    encoder: str
+    film: bool
+    goal: bool
+
+
+VIEWS: MappingProxyType[str, ViewSpec] = MappingProxyType(
+    {
+        v.key: v
+        for v in (
+            ViewSpec(spec.IMAGE_PRIMARY, "obs_primary", "workspace", True, True),
+            ViewSpec(spec.IMAGE_HIGH, "obs_high", "workspace", True, True),
+            ViewSpec(spec.IMAGE_NAV, "obs_nav", "nav", False, True),
+            ViewSpec(spec.IMAGE_LEFT_WRIST, "obs_left_wrist", "left_wrist", True, False),
+            ViewSpec(spec.IMAGE_RIGHT_WRIST, "obs_right_wrist", "right_wrist", True, False),
+        )
+    }
+)
+PROPRIO_GROUPS = MappingProxyType({k: f"obs_{k}" for k in spec.PROPRIO_DIMS})
+LANGUAGE_GROUP = "task_language"
+LANGUAGE_DIM = 384  # all-MiniLM-L6-v2
+
+
+def readout_group(head: str) -> str:
+    return f"readout_{head}"
+
+
+# How each head's chunks run at evaluation (``ChunkExecutor``): receding horizon executing the
+# first ``execute`` actions of each chunk, or ACT-style temporal ensembling (bimanual, chunk 100).
+DEFAULT_EXECUTION = MappingProxyType(
+    {
+        "single_arm": {"mode": "receding", "execute": 4},
+        "nav": {"mode": "receding", "execute": 1},
+        "bimanual": {"mode": "ensemble", "execute": None},
+        "quadruped": {"mode": "receding", "execute": 1},
+    }
+)
+
+
+@dataclass(frozen=True)
+class EncoderConfig:
+    """A ResNet-style conv image encoder: a stem, then stages of residual blocks.
+
+    ``bottleneck`` blocks expand each stage's width 4x (ResNet-26/50 style); basic blocks keep it.
+    The output feature map (image_size / stride) is flattened into tokens.
+    """
+
+    widths: tuple[int, ...] = (32, 64, 128)
+    blocks: tuple[int, ...] = (1, 1, 1)
+    bottleneck: bool = False
+    stem_width: int = 32
+    stem_kernel: int = 3
+    stem_pool: bool = True
+    groups: int = 8  # GroupNorm groups
+
+    def __post_init__(self):
+        if len(self.widths) != len(self.blocks) or not self.widths:
+            raise ValueError(
+                f"EncoderConfig: widths {self.widths} and blocks {self.blocks} must be non-empty "
+                "and of equal length"
+            )
+        for w in (self.stem_width, *self.widths):
+            if w % self.groups:
+                raise ValueError(
+                    f"EncoderConfig: width {w} is not divisible by groups {self.groups}"
+                )
+
+    @property
+    def stride(self) -> int:
+        """Total downsampling: the stem's stride 2 (x2 with the pool), then 2 per later stage."""
+        return 2 * (2 if self.stem_pool else 1) * 2 ** (len(self.widths) - 1)
+
+    @property
+    def out_channels(self) -> int:
+        return self.widths[-1] * (4 if self.bottleneck else 1)
+
+
+@dataclass(frozen=True)
+class CrossFormerConfig:
+    """The architecture: image size and window, encoders, transformer, heads and their execution.
+
+    ``heads`` lists the action heads (``spec.HEADS`` names) the model has readouts for.
+    ``readout_steps`` gives a head readouts at only its last k timesteps (default: every
+    timestep, as the paper; the CPU config keeps ALOHA's 100 readouts at the last step, which
+    halves its context). ``execution`` maps each head to ``ChunkExecutor`` arguments.
+    """
+
+    name: str = "cpu"
+    image_size: int = 64
+    window: int = 5
+    token_dim: int = 128
+    layers: int = 4
+    attention_heads: int = 4
+    mlp_dim: int = 512
+    dropout: float = 0.0
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    heads: tuple[str, ...] = tuple(spec.HEADS)
+    readout_steps: dict[str, int] = field(default_factory=dict)
+    execution: dict[str, dict[str, Any]] = field(
+        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
+    )
+
+    def __post_init__(self):
+        def bad(name, value, why):
+            raise ValueError(f"CrossFormerConfig.{name} = {value!r}: {why}")
+
+        for name in ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                bad(name, v, "must be a positive integer")
+        if self.token_dim % self.attention_heads:
+            bad("token_dim", self.token_dim, f"not divisible by {self.attention_heads} heads")
+        if self.image_size % self.encoder.stride:
+            bad(
+                "image_size",
+                self.image_size,
+                f"not a multiple of the encoder's stride {self.encoder.stride}",
+            )
+        if not 0.0 <= self.dropout < 1.0:
+            bad("dropout", self.dropout, "must be in [0, 1)")
+        unknown = [h for h in self.heads if h not in spec.HEADS]
+        if unknown or not self.heads:
+            bad("heads", self.heads, f"must be a non-empty subset of {tuple(spec.HEADS)}")
+        for h, k in self.readout_steps.items():
+            if h not in self.heads or not isinstance(k, int) or not 1 <= k <= self.window:
+                bad("readout_steps", self.readout_steps, f"{h!r}: a head of the model, 1..window")
+        for h in self.heads:
+            e = self.execution.get(h)
+            if e is None or set(e) != {"mode", "execute"}:
+                bad("execution", self.execution, f"head {h!r} needs {{'mode', 'execute'}}")
+            if e["mode"] not in ("receding", "ensemble"):
+                bad("execution", e, "mode must be 'receding' or 'ensemble'")
+            ex = e["execute"]
+            if ex is not None and not (isinstance(ex, int) and 1 <= ex <= spec.HEADS[h].chunk):
+                bad("execution", e, f"execute must be None or 1..{spec.HEADS[h].chunk} for {h}")
+
+    def readouts_of(self, head: str) -> int:
+        """How many (final) timesteps carry ``head``'s readouts."""
+        return self.readout_steps.get(head, self.window)
+
+    @property
+    def tokens_per_image(self) -> int:
+        return (self.image_size // self.encoder.stride) ** 2
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["heads"] = list(self.heads)
+        d["encoder"]["widths"] = list(self.encoder.widths)
+        d["encoder"]["blocks"] = list(self.encoder.blocks)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> CrossFormerConfig:
+        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
+        if not isinstance(d, dict):
+            raise ValueError(f"a CrossFormer config must be a JSON object, got {type(d).__name__}")
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - names)
+        missing = sorted(names - set(d))
+        if unknown or missing:
+            raise ValueError(f"CrossFormer config: unknown fields {unknown}, missing {missing}")
+        enc = d["encoder"]
+        enc_names = {f.name for f in fields(EncoderConfig)}
+        if not isinstance(enc, dict) or set(enc) != enc_names:
+            raise ValueError(f"CrossFormer config: encoder must have exactly {sorted(enc_names)}")
+        encoder = EncoderConfig(
+            **{**enc, "widths": tuple(enc["widths"]), "blocks": tuple(enc["blocks"])}
+        )
+        return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
+
+
+def _paper() -> CrossFormerConfig:
+    """The paper's size: 12 layers, 8 heads, width 512, MLP 2048, ResNet-26 encoders, 224 px."""
+    return CrossFormerConfig(
+        name="paper",
+        image_size=224,
+        window=5,
+        token_dim=512,
+        layers=12,
+        attention_heads=8,
+        mlp_dim=2048,
+        dropout=0.1,
+        encoder=EncoderConfig(
+            widths=(64, 128, 256, 512),
+            blocks=(2, 2, 2, 2),
+            bottleneck=True,
+            stem_width=64,
+            stem_kernel=7,
+            stem_pool=True,
+            groups=32,
+        ),
+    )
+
+
+def _cpu() -> CrossFormerConfig:
+    """Sized for this project's 2-core CPU (see README, "CPU config"): 64 px, 16 tokens an image,
+    ALOHA's readouts at the last step only (measured in ``bench/train_speed.py``)."""
+    return CrossFormerConfig(name="cpu", readout_steps={"bimanual": 1})
+
+
+def _tiny() -> CrossFormerConfig:
+    """For tests: a model that builds and steps in milliseconds."""
+    return CrossFormerConfig(
+        name="tiny",
+        image_size=16,
+        window=2,
+        token_dim=32,
+        layers=2,
+        attention_heads=2,
+        mlp_dim=64,
+        encoder=EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4),
+    )
+
+
+CONFIGS = MappingProxyType({"paper": _paper, "cpu": _cpu, "tiny": _tiny})
+
+
+def get_config(name: str, **overrides: Any) -> CrossFormerConfig:
+    """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
+    try:
+        base = CONFIGS[name]()
+    except KeyError:
+        raise ValueError(
+            f"unknown CrossFormer config {name!r}; valid: {', '.join(CONFIGS)}"
+        ) from None
+    valid = {f.name for f in fields(CrossFormerConfig)}
+    unknown = sorted(set(overrides) - valid)
+    if unknown:
+        raise ValueError(f"unknown CrossFormer config fields {unknown}; valid: {sorted(valid)}")
+    return replace(base, **overrides)

@@ -1,0 +1,111 @@
+"""Modality tokenizers: a ResNet-style image encoder (FiLM on language where the view takes it),
+proprio scalars as tokens, and the language embedding as a task token."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from crossformer_bench.policies.crossformer.configuration import EncoderConfig
+
+
+class FiLM(nn.Module):
+    """Feature-wise modulation ``x * (1 + gamma(e)) + beta(e)``; zero-initialised (identity)."""
+
+    def __init__(self, cond_dim: int, channels: int):
+        super().__init__()
+        self.proj = nn.Linear(cond_dim, 2 * channels)
+        nn.init.zeros_(self.proj.weight)
+        nn.init.zeros_(self.proj.bias)
+
+    def forward(self, x: torch.Tensor, cond: torch.Tensor) -> torch.Tensor:
+        gamma, beta = self.proj(cond)[:, :, None, None].chunk(2, dim=1)
+        return x * (1 + gamma) + beta
+
+
+class ResidualBlock(nn.Module):
+    """A basic (two 3x3) or bottleneck (1x1, 3x3, 1x1 at 4x width) block with GroupNorm, then
+    FiLM on the block's output when ``cond_dim`` is given."""
+
+    def __init__(
+        self,
+        c_in: int,
+        width: int,
+        stride: int,
+        bottleneck: bool,
+        groups: int,
+        cond_dim: int | None,
+    ):
+        super().__init__()
+        c_out = width * 4 if bottleneck else width
+        if bottleneck:
+            convs = [(c_in, width, 1, 1), (width, width, 3, stride), (width, c_out, 1, 1)]
+        else:
+            convs = [(c_in, width, 3, stride), (width, c_out, 3, 1)]
+        self.convs = nn.ModuleList(
+            nn.Conv2d(a, b, k, s, padding=k // 2, bias=False) for a, b, k, s in convs
+        )
+        self.norms = nn.ModuleList(nn.GroupNorm(groups, b) for _, b, _, _ in convs)
+        self.shortcut = None
+        if stride != 1 or c_in != c_out:
+            self.shortcut = nn.Sequential(
+                nn.Conv2d(c_in, c_out, 1, stride, bias=False), nn.GroupNorm(groups, c_out)
+            )
+        self.film = FiLM(cond_dim, c_out) if cond_dim else None
+        self.out_channels = c_out
+
+    def forward(self, x: torch.Tensor, cond: torch.Tensor | None) -> torch.Tensor:
+        h = x
+        for i, (conv, norm) in enumerate(zip(self.convs, self.norms, strict=True)):
+            h = norm(conv(h))
+            if i < len(self.convs) - 1:
+                h = F.relu(h)
+        h = F.relu(h + (x if self.shortcut is None else self.shortcut(x)))
+        return self.film(h, cond) if self.film is not None else h
+
+
+class ImageTokenizer(nn.Module):
+    """Images (N, C, H, W) in [0, 1] -> tokens (N, (H/s)*(W/s), token_dim).
+
+    ``in_channels`` is 6 where the goal image is stacked on the observation, 3 otherwise;
+    ``cond_dim`` turns FiLM on (conditioned on the language embedding).
+    """
+
+    def __init__(self, cfg: EncoderConfig, in_channels: int, token_dim: int, cond_dim: int | None):
+        super().__init__()
+        self.stem = nn.Sequential(
+            nn.Conv2d(
+                in_channels, cfg.stem_width, cfg.stem_kernel, 2, cfg.stem_kernel // 2, bias=False
+            ),
+            nn.GroupNorm(cfg.groups, cfg.stem_width),
+            nn.ReLU(),
+            *([nn.MaxPool2d(3, 2, 1)] if cfg.stem_pool else []),
+        )
+        blocks, c = [], cfg.stem_width
+        for stage, (width, n) in enumerate(zip(cfg.widths, cfg.blocks, strict=True)):
+            for i in range(n):
+                stride = 2 if stage > 0 and i == 0 else 1
+                block = ResidualBlock(c, width, stride, cfg.bottleneck, cfg.groups, cond_dim)
+                blocks.append(block)
+                c = block.out_channels
+        self.blocks = nn.ModuleList(blocks)
+        self.proj = nn.Linear(c, token_dim)
+
+    def forward(self, images: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
+        x = self.stem((images - 0.5) / 0.25)
+        for block in self.blocks:
+            x = block(x, cond)
+        return self.proj(x.flatten(2).transpose(1, 2))
+
+
+class ProprioTokenizer(nn.Module):
+    """Each proprio scalar becomes a token: (..., D) -> (..., D, token_dim); the group's
+    position embedding tells the scalars apart."""
+
+    def __init__(self, token_dim: int):
+        super().__init__()
+        self.proj = nn.Linear(1, token_dim)
+
+    def forward(self, proprio: torch.Tensor) -> torch.Tensor:
+        return self.proj(proprio[..., None])

@@ -1,0 +1,284 @@
+"""The CrossFormer model: attention rules, invariances, shapes, learning, checkpoints."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from crossformer_bench import spec
+from crossformer_bench.policies.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    save_checkpoint,
+)
+from crossformer_bench.policies.crossformer.attention import (
+    ATTENTION_RULES,
+    TokenGroup,
+    assemble,
+)
+from crossformer_bench.policies.crossformer.configuration import (
+    CrossFormerConfig,
+    get_config,
+    readout_group,
+)
+from crossformer_bench.policies.crossformer.modeling import (
+    CrossFormerModel,
+    example_batch,
+    parameter_count,
+)
+from crossformer_bench.policies.language import LanguageEncoder
+
+EMBODIMENTS = ("WidowX", "LoCoBot", "ALOHA", "Go1")
+
+
+@pytest.fixture(scope="module")
+def model():
+    torch.manual_seed(0)
+    return CrossFormerModel(get_config("tiny")).eval()
+
+
+def _groups(b=2, w=3, d=4):
+    g = torch.Generator().manual_seed(0)
+
+    def tok(n, steps=w):
+        return torch.randn(b, steps, n, d, generator=g)
+
+    tasks = [
+        TokenGroup("task_language", torch.randn(b, 1, d, generator=g), torch.ones(b, dtype=bool))
+    ]
+    steps = [
+        TokenGroup("obs_primary", tok(2), torch.ones(b, w, dtype=bool)),
+        TokenGroup("obs_proprio", tok(3), torch.tensor([[True, True, True], [False, True, True]])),
+        TokenGroup("readout_a", tok(2), torch.ones(b, w, dtype=bool)),
+        TokenGroup("readout_b", tok(1, steps=1), torch.ones(b, 1, dtype=bool)),
+    ]
+    return tasks, steps
+
+
+def test_mask_obeys_every_rule():
+    tasks, steps = _groups()
+    x, layout = assemble(tasks, steps)
+    w = 3
+    where = {}  # token index -> (group, timestep)
+    for name, slices in layout.slices.items():
+        first = w - len(slices) if name != "task_language" else 0
+        for i, s in enumerate(slices):
+            for j in range(s.start, s.stop):
+                where[j] = (name, -1 if name.startswith("task") else first + i)
+    assert len(where) == x.shape[1]
+    for b in range(2):
+        for q, (qg, qt) in where.items():
+            for k, (kg, kt) in where.items():
+                qk, kk = qg.split("_")[0], kg.split("_")[0]
+                rule = ATTENTION_RULES.get((qk, kk))
+                allowed = (
+                    rule == "all"
+                    or (rule == "causal" and kt <= qt)
+                    or (rule == "own_causal" and kt <= qt and qg == kg)
+                )
+                padded = kg == "obs_proprio" and b == 1 and kt == 0
+                expected = (allowed and not padded) or q == k
+                assert bool(layout.mask[b, q, k]) == expected, (b, qg, qt, kg, kt)
+    # The rules in words: nothing but a readout group itself sees readouts; obs never see them.
+    assert ("obs", "readout") not in ATTENTION_RULES and ("task", "readout") not in ATTENTION_RULES
+
+
+def test_readouts_do_not_see_other_heads_or_the_future(model):
+    """Perturbing another head's readouts, or an observation after timestep t, leaves a head's
+    readout output at t unchanged; perturbing an earlier observation changes it."""
+    batch = example_batch(model.config, "WidowX", 2)
+    keys = ["image_primary"]
+    heads = ["single_arm", "nav"]
+    with torch.no_grad():
+        tasks, steps = model.tokenize(batch, keys, heads)
+        base = model.transformer(tasks, steps)[readout_group("single_arm")]
+
+        def run_with(change):
+            t2 = [TokenGroup(g.name, g.tokens.clone(), g.mask) for g in tasks]
+            s2 = [TokenGroup(g.name, g.tokens.clone(), g.mask) for g in steps]
+            change({g.name: g for g in t2 + s2})
+            return model.transformer(t2, s2)[readout_group("single_arm")]
+
+        def other_head(groups):
+            groups[readout_group("nav")].tokens += torch.randn_like(
+                groups[readout_group("nav")].tokens
+            )
+
+        def future_obs(groups):
+            groups["obs_primary"].tokens[:, -1] += torch.randn_like(
+                groups["obs_primary"].tokens[:, -1]
+            )
+
+        def past_obs(groups):
+            groups["obs_primary"].tokens[:, 0] += torch.randn_like(
+                groups["obs_primary"].tokens[:, 0]
+            )
+
+        assert torch.allclose(run_with(other_head), base, atol=1e-5)
+        changed = run_with(future_obs)
+        assert torch.allclose(changed[:, :-1], base[:, :-1], atol=1e-5)
+        assert not torch.allclose(changed[:, -1], base[:, -1], atol=1e-3)
+        assert not torch.allclose(run_with(past_obs), base, atol=1e-3)
+
+
+def test_padded_layout_equals_per_head_layout(model):
+    """Padding the context to every group changes nothing: padded tokens are never attended to."""
+    for emb in EMBODIMENTS:
+        batch = example_batch(model.config, emb, 2)
+        head = spec.EMBODIMENTS[emb].head
+        with torch.no_grad():
+            dense = model.predict(batch)[head]
+            full = _pad_to_all(model, batch)
+            padded = model.predict(full, heads=[head], all_groups=True)[head]
+        assert torch.allclose(dense, padded, atol=1e-5), emb
+
+
+def _pad_to_all(model, batch):
+    b, w = batch["observation"]["timestep_pad_mask"].shape
+    s = model.config.image_size
+    obs = dict(batch["observation"])
+    masks = dict(obs["pad_mask_dict"])
+    task = dict(batch["task"])
+    task_masks = dict(task["pad_mask_dict"])
+    for key in spec.IMAGE_KEYS:
+        if key not in obs:
+            obs[key] = torch.full((b, w, s, s, 3), 77, dtype=torch.uint8)
+            masks[key] = torch.zeros(b, w, dtype=torch.bool)
+            task[key] = torch.full((b, s, s, 3), 9, dtype=torch.uint8)
+            task_masks[key] = torch.zeros(b, dtype=torch.bool)
+    for key, dim in spec.PROPRIO_DIMS.items():
+        if key not in obs:
+            obs[key] = torch.full((b, w, dim), 3.0)
+            masks[key] = torch.zeros(b, w, dtype=torch.bool)
+    obs["pad_mask_dict"], task["pad_mask_dict"] = masks, task_masks
+    return {**batch, "observation": obs, "task": task}
+
+
+def test_output_shapes_for_every_head(model):
+    for emb in EMBODIMENTS:
+        head = spec.HEADS[spec.EMBODIMENTS[emb].head]
+        batch = example_batch(model.config, emb, 3)
+        out = model.predict(batch)
+        assert set(out) == {head.name}
+        k = model.config.readouts_of(head.name)
+        assert out[head.name].shape == (3, k, head.chunk, head.action_dim)
+        loss, metrics = model(batch)
+        assert torch.isfinite(loss) and f"l1/{head.name}" in metrics
+
+
+def test_tiny_model_overfits_a_tiny_dataset():
+    """Two embodiments, four fixed samples: the L1 falls to near zero."""
+    torch.manual_seed(0)
+    m = CrossFormerModel(get_config("tiny"))
+    batches = [example_batch(m.config, e, 2, seed=i) for i, e in enumerate(("WidowX", "Go1"))]
+    opt = torch.optim.AdamW(m.parameters(), lr=3e-3)
+    first = None
+    for step in range(300):
+        loss = sum(m(b)[0] for b in batches)
+        first = float(loss.detach()) if first is None else first
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert first > 1.0
+    assert float(loss.detach()) < 0.05 * first, (first, float(loss.detach()))
+
+
+def test_paper_config_is_about_130M_parameters():
+    with torch.device("meta"):
+        n = parameter_count(CrossFormerModel(get_config("paper")))
+    assert 0.8 * 130e6 <= n <= 1.2 * 130e6, n
+
+
+def test_config_round_trip_and_validation():
+    cfg = get_config("cpu")
+    assert CrossFormerConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    with pytest.raises(ValueError, match="token_dim"):
+        get_config("tiny", token_dim=33)
+    with pytest.raises(ValueError, match="unknown CrossFormer config"):
+        get_config("huge")
+    with pytest.raises(ValueError, match="unknown CrossFormer config fields"):
+        get_config("tiny", layer=3)
+    with pytest.raises(ValueError, match="readout_steps"):
+        get_config("tiny", readout_steps={"bimanual": 9})
+    bad = cfg.to_dict() | {"surprise": 1}
+    with pytest.raises(ValueError, match="unknown fields"):
+        CrossFormerConfig.from_dict(bad)
+
+
+def _save(model, path):
+    lang = LanguageEncoder({"put the carrot on the plate": np.ones(384, np.float32)})
+    stats = {"widowx_sim": {"actions": {"mean": [0.0] * 7, "std": [1.0] * 7}}}
+    return save_checkpoint(
+        path,
+        policy="crossformer",
+        model_config=model.config.to_dict(),
+        state_dict=model.state_dict(),
+        stats=stats,
+        language=lang,
+    )
+
+
+def test_checkpoint_round_trip_gives_identical_actions(model, tmp_path):
+    from crossformer_bench.policies.crossformer.policy import load_model
+
+    path = _save(model, tmp_path / "ckpt")
+    ckpt, loaded = load_model(path)
+    batch = example_batch(model.config, "ALOHA", 2)
+    with torch.no_grad():
+        a, b = model.predict(batch)["bimanual"], loaded.predict(batch)["bimanual"]
+    assert torch.equal(a, b)
+    assert "put the carrot on the plate" in ckpt.language.cache
+    assert json.loads((path / "config.json").read_text())["image_size"] == 16
+
+
+@pytest.mark.parametrize(
+    "damage, match",
+    [
+        (
+            lambda p: (p / "model.safetensors").write_bytes(
+                (p / "model.safetensors").read_bytes()[:-100]
+            ),
+            "corrupt or truncated",
+        ),
+        (lambda p: (p / "config.json").write_text("{not json"), "corrupt or not JSON"),
+        (lambda p: (p / "config.json").write_text('{"format": "octo"}'), "foreign"),
+        (lambda p: (p / "stats.json").unlink(), "stats.json: missing"),
+        (lambda p: (p / "language.safetensors").write_bytes(b"\x80\x04pickle"), "language"),
+        (lambda p: shutil.rmtree(p), "not a checkpoint folder"),
+    ],
+)
+def test_bad_checkpoints_are_refused_by_name(model, tmp_path, damage, match):
+    path = _save(model, tmp_path / "ckpt")
+    damage(path)
+    with pytest.raises(CheckpointError, match=match):
+        load_checkpoint(path, "crossformer")
+
+
+def test_checkpoint_of_another_shape_is_refused(model, tmp_path):
+    from crossformer_bench.policies.checkpoint import load_weights
+
+    path = _save(model, tmp_path / "ckpt")
+    other = CrossFormerModel(get_config("tiny", token_dim=16))
+    with pytest.raises(CheckpointError, match="do not fit"):
+        load_weights(other, load_checkpoint(path, "crossformer"))
+    with pytest.raises(CheckpointError, match="not 'act'"):
+        load_checkpoint(path, "act")
+
+
+def test_saving_over_a_checkpoint_keeps_it_whole_on_failure(model, tmp_path, monkeypatch):
+    path = _save(model, tmp_path / "ckpt")
+    before = (path / "model.safetensors").read_bytes()
+
+    def boom(*a, **k):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(LanguageEncoder, "save", boom)
+    with pytest.raises(OSError):
+        _save(model, path)
+    assert (path / "model.safetensors").read_bytes() == before
+    assert load_checkpoint(path, "crossformer")
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
