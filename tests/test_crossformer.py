@@ -177,7 +177,7 @@ def test_tiny_model_overfits_a_tiny_dataset():
     batches = [example_batch(m.config, e, 2, seed=i) for i, e in enumerate(("WidowX", "Go1"))]
     opt = torch.optim.AdamW(m.parameters(), lr=3e-3)
     first = None
-    for step in range(300):
+    for _ in range(300):
         loss = sum(m(b)[0] for b in batches)
         first = float(loss.detach()) if first is None else first
         opt.zero_grad()
