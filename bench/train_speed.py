@@ -1,0 +1,70 @@
+"""Training speed of the CrossFormer model: the paper's padded layout against per-head batches.
+
+Usage: ``python bench/train_speed.py data/crossformer_paper [--config cpu] [--steps 20]``.
+Runs whole training steps (loading, augmentation, forward, backward, AdamW) in both layouts of
+``crossformer_bench.training.batching`` on the same data, one after the other in this run, and
+prints samples/s for each and their ratio. The padded layout gives every sample every token group
+(the paper pads to all of them, masked); per-head batches build only the drawn head's groups.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import torch
+from torch.utils.data import DataLoader
+
+from crossformer_bench.data.format import dataset_roots
+from crossformer_bench.data.mixture import get_mixture
+from crossformer_bench.data.windows import TrainingWindows, collate_windows
+from crossformer_bench.policies import get_learned
+from crossformer_bench.policies.language import LanguageEncoder
+from crossformer_bench.training.batching import LAYOUTS, MixtureBatchSampler, to_model_batch
+from crossformer_bench.training.trainer import _instructions
+
+
+def measure(windows, language, config, layout, steps, batch, warmup=3) -> float:
+    torch.manual_seed(0)
+    model = get_learned("crossformer").build_model(config)
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-4)
+    sampler = MixtureBatchSampler(windows, batch, layout, seed=0, start=0, stop=warmup + steps)
+    loader = DataLoader(windows, batch_sampler=sampler, collate_fn=collate_windows)
+    gen = torch.Generator().manual_seed(0)
+    start = None
+    for i, raw in enumerate(loader):
+        if i == warmup:
+            start = time.perf_counter()
+        b = to_model_batch(raw, language, torch.device("cpu"), gen)
+        loss, _ = model(b, all_groups=layout == "padded")
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    return steps * batch / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("root", type=Path)
+    parser.add_argument("--mixture", default="crossformer_paper")
+    parser.add_argument("--config", default="cpu")
+    parser.add_argument("--steps", type=int, default=20)
+    parser.add_argument("--batch", type=int, default=32)
+    args = parser.parse_args()
+    roots = dataset_roots(args.root)
+    mixture = get_mixture(args.mixture).restricted(roots)
+    config = get_learned("crossformer").get_config(args.config)
+    windows = TrainingWindows(roots, mixture, window=config.window, verify=False)
+    language = LanguageEncoder()
+    language.embed(_instructions(roots))
+    print(f"config {args.config}, {len(roots)} datasets, batch {args.batch}, {args.steps} steps")
+    rates = {}
+    for layout in LAYOUTS:
+        rates[layout] = measure(windows, language, config, layout, args.steps, args.batch)
+        print(f"  {layout:9s} {rates[layout]:7.1f} samples/s")
+    print(f"per_head / padded: {rates['per_head'] / rates['padded']:.2f}x")
+
+
+if __name__ == "__main__":
+    main()

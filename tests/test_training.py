@@ -1,0 +1,173 @@
+"""The shared trainer end to end (tiny model, tiny generated data), its batch samplers, and the
+trained CrossFormer policy in the evaluation runner."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from crossformer_bench.data.generate import GenerateConfig, generate
+from crossformer_bench.data.mixture import Mixture
+from crossformer_bench.data.windows import TrainingWindows, split_episodes
+from crossformer_bench.evaluation import RunConfig, evaluate
+from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
+from crossformer_bench.policies.language import LanguageEncoder
+from crossformer_bench.spec import ENVS
+from crossformer_bench.training import TrainConfig, train
+from crossformer_bench.training.batching import MixtureBatchSampler, augment_images
+from crossformer_bench.training.trainer import lr_lambda
+
+CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
+GO1 = "CrossFormer/Go1-Walk-v0"
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    """A tiny mixture folder: 6 WidowX episodes and 3 short Go1 ones, 16 px images."""
+    root = tmp_path_factory.mktemp("data")
+    generate(GenerateConfig("widowx_sim", 6, image_size=16), root / "widowx_sim")
+    generate(GenerateConfig("go1_sim", 3, image_size=16), root / "go1_sim")
+    return root
+
+
+@pytest.fixture(scope="module")
+def run(data, tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "tiny"
+    cfg = TrainConfig(
+        out=str(out),
+        data=str(data),
+        config="tiny",
+        steps=20,
+        batch_size=4,
+        warmup=5,
+        val_every=10,
+        val_batches=2,
+        log_every=5,
+        workers=0,
+    )
+    train(cfg)
+    return cfg
+
+
+def test_training_writes_a_run_folder_and_picks_the_best_checkpoint(run):
+    from pathlib import Path
+
+    out = Path(run.out)
+    for name in (
+        "run.json",
+        "metrics.csv",
+        "learning_curve.png",
+        "best/model.safetensors",
+        "last/optimizer.safetensors",
+    ):
+        assert (out / name).exists(), name
+    assert list((out / "tb").iterdir())
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    val = [r for r in rows if r["split"] == "val" and r["metric"] == "mse"]
+    assert [int(r["step"]) for r in val] == [10, 20]
+    meta = json.loads((out / "best/config.json").read_text())
+    best = min(val, key=lambda r: float(r["value"]))
+    assert meta["step"] == int(best["step"]) and meta["image_size"] == 16
+    assert set(meta["datasets"]) == {"widowx_sim", "go1_sim"}
+    language = LanguageEncoder.load(out / "best/language.safetensors")
+    assert "put the carrot on the plate" in language.cache
+
+
+def test_resume_continues_and_refuses_another_run(run):
+    from dataclasses import replace
+    from pathlib import Path
+
+    out = Path(run.out)
+    with pytest.raises(FileExistsError, match="--resume"):
+        train(run)
+    with pytest.raises(ValueError, match="different run"):
+        train(replace(run, lr=1e-3, steps=25), resume=True)
+    train(replace(run, steps=25), resume=True)
+    state = json.loads((out / "last/state.json").read_text())
+    assert state["step"] == 25
+    steps = [int(r["step"]) for r in csv.DictReader((out / "metrics.csv").open())]
+    assert max(steps) == 25 and steps.count(25) > 0
+
+
+def test_batches_depend_on_seed_and_step_only_and_per_head_batches_hold_one_head(data):
+    roots = {n: data / n for n in ("widowx_sim", "go1_sim")}
+    mix = Mixture("t", {"widowx_sim": 0.5, "go1_sim": 0.5})
+    w = TrainingWindows(roots, mix, window=2, split="train")
+    a = MixtureBatchSampler(w, 8, "per_head", seed=3, start=0, stop=40)
+    b = MixtureBatchSampler(w, 8, "per_head", seed=3, start=25, stop=40)
+    assert list(a)[25:] == list(b)
+    heads = [{w.head_of(i) for i in batch} for batch in a]
+    assert all(len(h) == 1 for h in heads) and {h.pop() for h in heads} == {
+        "single_arm",
+        "quadruped",
+    }
+    padded = [
+        {w.head_of(i) for i in batch} for batch in MixtureBatchSampler(w, 16, "padded", 3, 0, 20)
+    ]
+    assert any(len(h) == 2 for h in padded)
+
+
+def test_validation_split_is_disjoint_fixed_and_covers_every_episode():
+    for n in (1, 2, 7, 40, 400):
+        train_eps = split_episodes("widowx_sim", n, "train", 0.05)
+        val_eps = split_episodes("widowx_sim", n, "val", 0.05)
+        assert sorted(train_eps + val_eps) == list(range(n))
+        assert len(val_eps) == (0 if n < 2 else max(1, round(0.05 * n)))
+        assert val_eps == split_episodes("widowx_sim", n, "val", 0.05)
+
+
+def test_lr_schedule_warms_up_then_decays_as_rsqrt():
+    f = lr_lambda(100)
+    assert f(0) == pytest.approx(0.01) and f(98) == pytest.approx(0.99)
+    assert f(99) == pytest.approx(1.0) and f(399) == pytest.approx(0.5)
+
+
+def test_augmentation_keeps_shapes_and_range_and_treats_time_alike():
+    g = torch.Generator().manual_seed(0)
+    frame = torch.randint(0, 256, (2, 1, 16, 16, 3), dtype=torch.uint8)
+    batch = {
+        "observation": {"image_primary": frame.repeat(1, 3, 1, 1, 1)},
+        "task": {"image_primary": frame[:, 0]},
+    }
+    augment_images(batch, g)
+    x = batch["observation"]["image_primary"]
+    assert x.shape == (2, 3, 16, 16, 3) and 0 <= x.min() and x.max() <= 1
+    assert torch.allclose(x[:, 0], x[:, 2]) and torch.allclose(
+        x[:, 0], batch["task"]["image_primary"]
+    )
+    assert not torch.allclose(x[:, 0], frame[:, 0].float() / 255)
+
+
+def test_trained_policy_runs_in_the_evaluation_runner(run, tmp_path):
+    ckpt = f"{run.out}/best"
+    assert CrossFormerPolicy.checkpoint_image_size(ckpt) == 16
+    cfg = RunConfig(
+        policy="crossformer", protocol="paper", trials=2, checkpoint=ckpt, image_size=16
+    )
+    episodes = evaluate([ENVS[CARROT]], cfg, tmp_path / "eval")
+    assert len(episodes) == 2 and all(e["steps"] > 0 for e in episodes)
+    again = evaluate([ENVS[CARROT]], cfg, tmp_path / "eval2")
+    assert [e["score"] for e in episodes] == [e["score"] for e in again]
+
+
+def test_policy_refuses_another_image_size_a_missing_head_and_nan_proprio(run):
+    ckpt = f"{run.out}/best"
+    env = gym.make(CARROT, image_size=32)
+    with pytest.raises(ValueError, match="trained at 16 px"):
+        CrossFormerPolicy(env, ckpt)
+    env.close()
+    env = gym.make(GO1, max_episode_steps=5)
+    policy = CrossFormerPolicy(env, ckpt)
+    assert policy.chunk_execution() == {"mode": "receding", "execute": 1}
+    obs, info = env.reset(seed=0)
+    policy.reset(info["task"], seed=0)
+    assert policy.act(obs).shape == (1, 12)
+    obs["proprio_quadruped"] = np.full_like(obs["proprio_quadruped"], np.nan)
+    with pytest.raises(ValueError, match="non-finite"):
+        policy.act(obs)
+    env.close()
