@@ -157,12 +157,15 @@ def evaluate_cmd(
             f"unknown protocol {protocol!r}; valid protocols:{_valid(PROTOCOLS)}",
             param_hint="--protocol",
         )
-    if (
-        checkpoint is not None
-        and "checkpoint" not in inspect.signature(POLICIES[policy]).parameters
-    ):
+    takes = inspect.signature(POLICIES[policy]).parameters.get("checkpoint")
+    if checkpoint is not None and takes is None:
         raise typer.BadParameter(
             f"policy {policy!r} takes no checkpoint", param_hint="--checkpoint"
+        )
+    if checkpoint is None and takes is not None and takes.default is inspect.Parameter.empty:
+        raise typer.BadParameter(
+            f"policy {policy!r} needs a --checkpoint (a folder from `crossformer-bench train`)",
+            param_hint="--checkpoint",
         )
     image_size = _image_size(policy, checkpoint, image_size)
     proto = PROTOCOLS[protocol]

@@ -140,3 +140,48 @@ def test_data_commands_list_info_and_errors(tmp_path):
     result = _run("generate", "nope", "--episodes", "1", "--out", str(tmp_path / "x"))
     assert result.exit_code != 0 and "unknown dataset 'nope'" in result.output
     assert "Traceback" not in result.output
+
+
+def test_configs_prints_parameter_counts():
+    result = _run("configs")
+    assert result.exit_code == 0, result.output
+    assert "paper" in result.output and "116.88M" in result.output and "cpu" in result.output
+
+
+def test_crossformer_needs_a_checkpoint_and_refuses_a_foreign_one(tmp_path):
+    result = _run("evaluate", "--policy", "crossformer", "--suite", "paper")
+    assert result.exit_code != 0 and "needs a --checkpoint" in result.output
+    foreign = tmp_path / "ckpt"
+    foreign.mkdir()
+    (foreign / "config.json").write_text('{"format": "octo"}')
+    result = _run("evaluate", "--policy", "crossformer", "--checkpoint", str(foreign))
+    assert result.exit_code != 0 and "foreign" in result.output
+    assert "Traceback" not in result.output
+
+
+def test_evaluate_refuses_another_image_size_than_the_checkpoint(tmp_path):
+    from crossformer_bench.policies.checkpoint import save_checkpoint
+    from crossformer_bench.policies.crossformer.configuration import get_config
+    from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
+    from crossformer_bench.policies.language import LanguageEncoder
+
+    model = CrossFormerModel(get_config("tiny"))
+    path = save_checkpoint(
+        tmp_path / "ckpt",
+        policy="crossformer",
+        model_config=model.config.to_dict(),
+        state_dict=model.state_dict(),
+        stats={"widowx_sim": {"actions": {"mean": [0.0] * 7, "std": [1.0] * 7}}},
+        language=LanguageEncoder(),
+    )
+    args = ["evaluate", "--policy", "crossformer", "--checkpoint", str(path)]
+    result = _run(*args, "--image-size", "64")
+    assert result.exit_code != 0 and "trained at 16 px" in result.output
+
+
+def test_train_reports_bad_input_without_a_traceback(tmp_path):
+    result = _run("train", "--data", str(tmp_path), "--out", str(tmp_path / "run"))
+    assert result.exit_code != 0 and "no dataset" in result.output.lower()
+    assert "Traceback" not in result.output
+    result = _run("train", "--data", str(tmp_path), "--out", str(tmp_path / "r"), "--config", "xl")
+    assert result.exit_code != 0

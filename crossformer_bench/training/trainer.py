@@ -33,7 +33,7 @@ import torch
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
-from crossformer_bench.data.format import dataset_roots, read_manifest, read_stats
+from crossformer_bench.data.format import DatasetError, dataset_roots, read_manifest, read_stats
 from crossformer_bench.data.mixture import get_mixture
 from crossformer_bench.data.windows import TrainingWindows, collate_windows
 from crossformer_bench.fileio import atomic_write, config_diff
@@ -110,6 +110,11 @@ def pick_device(name: str) -> torch.device:
 
 def _mixture_roots(data: str, mixture_name: str):
     roots = dataset_roots(Path(data))
+    if not roots:
+        raise DatasetError(
+            f"{data}: no dataset (no manifest.json here or one level down); make one with "
+            "`crossformer-bench generate --mixture crossformer_paper`"
+        )
     mixture = get_mixture(mixture_name)
     missing = [n for n in mixture.weights if n not in roots]
     if missing:
