@@ -17,7 +17,6 @@ replaced only by a complete one.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -29,6 +28,7 @@ from typing import Any
 import torch
 
 from crossformer_bench import __version__
+from crossformer_bench.data.format import sha256
 from crossformer_bench.policies.language import LanguageEncoder
 
 FORMAT = "crossformer-bench-checkpoint"
@@ -56,12 +56,13 @@ class Checkpoint:
         return self.meta["model_config"]
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
+def _read_json(path: Path, what: str) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CheckpointError(f"{path}: missing; {what}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise CheckpointError(f"{path}: corrupt or not JSON ({e})") from None
 
 
 def save_checkpoint(
@@ -96,7 +97,7 @@ def save_checkpoint(
             "heads": model_config.get("heads"),
             "datasets": sorted(stats),
             **(extra or {}),
-            "model_sha256": _sha256(tmp / MODEL_FILE),
+            "model_sha256": sha256(tmp / MODEL_FILE),
         }
         (tmp / CONFIG_FILE).write_text(json.dumps(meta, indent=2) + "\n")
         for f in tmp.iterdir():
@@ -125,12 +126,7 @@ def read_meta(path: str | os.PathLike, policy: str | None = None) -> dict[str, A
             f"{MODEL_FILE}, {STATS_FILE}, {LANGUAGE_FILE} inside)"
         )
     cfg = path / CONFIG_FILE
-    try:
-        meta = json.loads(cfg.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CheckpointError(f"{cfg}: missing; {path} is not a checkpoint folder") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise CheckpointError(f"{cfg}: corrupt or not JSON ({e})") from None
+    meta = _read_json(cfg, f"{path} is not a checkpoint folder")
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise CheckpointError(f"{cfg}: not a crossformer-bench checkpoint (a foreign file)")
     if meta.get("format_version") != FORMAT_VERSION:
@@ -157,7 +153,7 @@ def load_checkpoint(path: str | os.PathLike, policy: str | None = None) -> Check
     weights = path / MODEL_FILE
     if not weights.is_file():
         raise CheckpointError(f"{weights}: missing")
-    if _sha256(weights) != meta["model_sha256"]:
+    if sha256(weights) != meta["model_sha256"]:
         raise CheckpointError(
             f"{weights}: corrupt or truncated (sha256 differs from {CONFIG_FILE})"
         )
@@ -166,12 +162,7 @@ def load_checkpoint(path: str | os.PathLike, policy: str | None = None) -> Check
     except Exception as e:  # safetensors raises several types for a bad file
         raise CheckpointError(f"{weights}: not a readable safetensors file ({e})") from None
     stats_file = path / STATS_FILE
-    try:
-        stats = json.loads(stats_file.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise CheckpointError(f"{stats_file}: missing") from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise CheckpointError(f"{stats_file}: corrupt or not JSON ({e})") from None
+    stats = _read_json(stats_file, "the checkpoint has no normalisation statistics")
     if not isinstance(stats, dict) or not all(
         isinstance(v, dict) and "actions" in v for v in stats.values()
     ):
