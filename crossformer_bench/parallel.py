@@ -19,6 +19,15 @@ def exit_with_parent() -> None:
         threading.Thread(target=lambda: (parent.join(), os._exit(1)), daemon=True).start()
 
 
+def _init_worker(threads: int) -> None:
+    """Worker initializer: end with the parent, and share the cores among the workers' torch
+    thread pools (each would otherwise take every core, and ``workers`` of them oversubscribe)."""
+    exit_with_parent()
+    import torch
+
+    torch.set_num_threads(threads)
+
+
 def run_in_processes(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> Iterator[Any]:
     """Yield ``fn(job)`` for every job, in the order they finish, from up to ``workers`` spawned
     processes (spawn: MuJoCo's GL contexts do not survive a fork). Pending jobs are cancelled
@@ -26,8 +35,12 @@ def run_in_processes(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int
     if not jobs:
         return
     ctx = multiprocessing.get_context("spawn")
+    n = min(workers, len(jobs))
     pool = ProcessPoolExecutor(
-        max_workers=min(workers, len(jobs)), mp_context=ctx, initializer=exit_with_parent
+        max_workers=n,
+        mp_context=ctx,
+        initializer=_init_worker,
+        initargs=(max(1, (os.cpu_count() or 1) // n),),
     )
     try:
         pending = {pool.submit(fn, job) for job in jobs}

@@ -8,6 +8,9 @@ renders the same way.
 from __future__ import annotations
 
 import math
+import os
+import sys
+import weakref
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +20,28 @@ import numpy as np
 from gymnasium import spaces
 
 from crossformer_bench.spec import ENVS, EnvSpec
+
+# Envs holding renderers, so a fork can release every GL context first (see _release_gl).
+_RENDERING: weakref.WeakSet = weakref.WeakSet()
+
+
+def _release_gl() -> None:
+    """Before a fork: close every env's renderers and terminate MuJoCo's EGL display.
+
+    A GL context (and Mesa's render threads behind it) does not survive a fork: a child that
+    reuses the inherited EGL display hangs in its first render, which is what a user gets from
+    ``AsyncVectorEnv`` (fork on Linux) after looking at one env. With nothing open at the fork,
+    the child initialises its own display, and the parent reopens its renderers on the next
+    render (same pixels: rendering is stateless).
+    """
+    for env in list(_RENDERING):
+        env.close_renderers()
+    egl = sys.modules.get("mujoco.egl")
+    if egl is not None and getattr(egl, "EGL_DISPLAY", None) is not None:
+        egl._terminate_display()
+
+
+os.register_at_fork(before=_release_gl)
 
 # MuJoCo warnings that mean the simulation state can no longer be trusted.
 _DIVERGENCE_WARNINGS = {
@@ -162,6 +187,7 @@ class MujocoTaskEnv(gym.Env):
                     "environment, or import crossformer_bench before mujoco."
                 ) from e
             self._renderers[(h, w)] = renderer
+            _RENDERING.add(self)
         renderer.update_scene(self.data, camera=camera)
         return renderer.render().copy()
 
@@ -261,10 +287,14 @@ class MujocoTaskEnv(gym.Env):
         first = next(iter(self.cameras.values()))
         return self.render_camera(first, self.render_size)
 
-    def close(self) -> None:
+    def close_renderers(self) -> None:
+        """Free the GL contexts; the next render opens new ones."""
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers.clear()
+
+    def close(self) -> None:
+        self.close_renderers()
 
 
 def _hw(size: tuple[int, int] | int, name: str) -> tuple[int, int]:
