@@ -22,7 +22,7 @@ from crossformer_bench.evaluation import (
     render_markdown,
     summarize,
 )
-from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, plan
+from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, RunLocked, plan
 from crossformer_bench.fileio import atomic_write
 from crossformer_bench.policies import POLICIES
 from crossformer_bench.spec import EMBODIMENTS, ENVS, EnvSpec, paper_env_specs
@@ -206,7 +206,7 @@ def evaluate_cmd(
                 progress=lambda done, total: bar.update(task, completed=done, total=total),
                 record=record,
             )
-        except (RunConfigMismatch, EpisodeLogError) as e:
+        except (RunConfigMismatch, EpisodeLogError, RunLocked) as e:
             err_console.print(f"[red]error:[/] {e}")
             raise typer.Exit(1) from None
 

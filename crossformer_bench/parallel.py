@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 
@@ -20,9 +20,11 @@ def exit_with_parent() -> None:
 
 
 def _init_worker(threads: int) -> None:
-    """Worker initializer: end with the parent, and share the cores among the workers' torch
+    """Worker initializer: end with the parent; leave Ctrl-C to the parent (which stops the
+    workers itself, so they print no tracebacks); share the cores among the workers' torch
     thread pools (each would otherwise take every core, and ``workers`` of them oversubscribe)."""
     exit_with_parent()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     import torch
 
     torch.set_num_threads(threads)
@@ -30,23 +32,24 @@ def _init_worker(threads: int) -> None:
 
 def run_in_processes(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> Iterator[Any]:
     """Yield ``fn(job)`` for every job, in the order they finish, from up to ``workers`` spawned
-    processes (spawn: MuJoCo's GL contexts do not survive a fork). Pending jobs are cancelled
-    when the caller stops early or a job raises."""
+    processes (spawn: MuJoCo's GL contexts do not survive a fork).
+
+    When the caller stops early, a job raises or the user presses Ctrl-C, the workers are
+    terminated at once rather than left to finish their running jobs: what was yielded before
+    is all there is, and no worker process outlives the call.
+    """
     if not jobs:
         return
     ctx = multiprocessing.get_context("spawn")
     n = min(workers, len(jobs))
-    pool = ProcessPoolExecutor(
-        max_workers=n,
-        mp_context=ctx,
-        initializer=_init_worker,
-        initargs=(max(1, (os.cpu_count() or 1) // n),),
-    )
+    pool = ctx.Pool(n, initializer=_init_worker, initargs=(max(1, (os.cpu_count() or 1) // n),))
+    finished = False
     try:
-        pending = {pool.submit(fn, job) for job in jobs}
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in finished:
-                yield future.result()
+        yield from pool.imap_unordered(fn, jobs)
+        finished = True
     finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+        if finished:
+            pool.close()
+        else:
+            pool.terminate()
+        pool.join()

@@ -61,6 +61,7 @@ def test_evaluate_writes_every_output_and_resumes(monkeypatch, tmp_path):
         "results.md",
         "results.png",
         "submission.csv",
+        ".lock",  # the run lock's file, free once the run ended
     }
     rows = leaderboard.validate(out / "submission.csv", cli.ENVS)
     assert [(r["submission"], r["env_id"], r["trials"], r["score"]) for r in rows] == [

@@ -8,6 +8,8 @@ info, ``is_success`` and ``score`` in the step info, and ``make_expert(noise)`` 
 
 from __future__ import annotations
 
+import time
+
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
@@ -26,6 +28,19 @@ TOY_SPEC = EnvSpec(
     entry_point="toy_env:ToyReachEnv",
 )
 STEP = 0.2
+# The slow variant's reset takes this long: an episode that is still running when a test stops
+# the run (Ctrl-C), long enough that waiting for it would show.
+SLOW_RESET_S = 6.0
+SLOW_SPEC = EnvSpec(
+    id="Test/ToyReachSlow-v0",
+    embodiment="WidowX",
+    task="reach the target",
+    modality=LANGUAGE,
+    paper_trials=4,
+    metric=SUCCESS,
+    max_episode_steps=20,
+    entry_point="toy_env:SlowToyReachEnv",
+)
 
 
 class ToyReachEnv(gym.Env):
@@ -64,6 +79,14 @@ class ToyReachEnv(gym.Env):
 
     def make_expert(self, noise: float = 0.0):
         return ToyExpert(noise)
+
+
+class SlowToyReachEnv(ToyReachEnv):
+    """The toy task with a reset that takes ``SLOW_RESET_S`` seconds."""
+
+    def reset(self, *, seed=None, options=None):
+        time.sleep(SLOW_RESET_S)
+        return super().reset(seed=seed, options=options)
 
 
 class ToyExpert:

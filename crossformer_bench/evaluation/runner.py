@@ -9,13 +9,18 @@ refuses to mix in episodes of a different configuration.
 from __future__ import annotations
 
 import json
+import os
+import socket
+import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+from filelock import FileLock, Timeout
 
 from crossformer_bench import __version__
 from crossformer_bench.evaluation.protocol import Protocol, get_protocol
@@ -26,6 +31,8 @@ from crossformer_bench.spec import EnvSpec
 
 EPISODES_FILE = "episodes.jsonl"
 CONFIG_FILE = "run.json"
+LOCK_FILE = ".lock"
+HOLDER_FILE = ".lock.holder"
 
 
 class RunConfigMismatch(ValueError):
@@ -34,6 +41,10 @@ class RunConfigMismatch(ValueError):
 
 class EpisodeLogError(ValueError):
     """``episodes.jsonl`` is corrupt somewhere other than a truncated last line."""
+
+
+class RunLocked(RuntimeError):
+    """Another evaluation is writing to the same output folder; names its holder."""
 
 
 class EpisodeFailed(RuntimeError):
@@ -88,6 +99,41 @@ def check_config(out_dir: Path, config: RunConfig) -> None:
             f"{path} was written by a different run ({'; '.join(diff)}); episodes of different "
             "runs are never mixed: use another --out or delete the folder"
         )
+
+
+@contextmanager
+def run_lock(out_dir: Path) -> Iterator[None]:
+    """Hold the output folder for one run at a time.
+
+    An OS file lock (released by the kernel when its process ends, so a killed run never blocks
+    the next one) and, beside it, who holds it (pid, host, start time, command) for the message
+    a second run gets.
+    """
+    lock = FileLock(str(out_dir / LOCK_FILE))
+    holder = out_dir / HOLDER_FILE
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        try:
+            who = holder.read_text(encoding="utf-8").strip()
+        except OSError:
+            who = "unknown holder"
+        raise RunLocked(
+            f"{out_dir} is in use by another evaluation ({who}); wait for it to finish, or use "
+            "another --out"
+        ) from None
+    try:
+        info = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "started": time.strftime("%Y-%m-%d %H:%M:%S"),
+            "command": " ".join(sys.argv),
+        }
+        atomic_write(holder, json.dumps(info))
+        yield
+    finally:
+        holder.unlink(missing_ok=True)
+        lock.release()
 
 
 def load_episodes(path: Path) -> list[dict[str, Any]]:
@@ -146,6 +192,12 @@ def evaluate(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     pairs = plan(specs, protocol, config.trials)
+    with run_lock(out_dir):
+        return _run_plan(out_dir, pairs, config, workers, progress, record)
+
+
+def _run_plan(out_dir, pairs, config, workers, progress, record) -> list[dict[str, Any]]:
+    """``evaluate`` once the folder is held: check run.json, skip recorded episodes, run the rest."""
     check_config(out_dir, config)
     log = out_dir / EPISODES_FILE
     done = {(e["env_id"], e["seed"]): e for e in load_episodes(log)}
