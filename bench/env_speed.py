@@ -42,9 +42,23 @@ def bench(env_id: str, steps: int, size: int) -> dict[str, float]:
     raw_data = mujoco.MjData(u.model)
     mujoco.mj_copyData(raw_data, u.model, u.data)
     raw_step = _rate(lambda: mujoco.mj_step(u.model, raw_data), steps * u.n_substeps)
-    hold = np.zeros(env.action_space.shape, dtype=np.float32)
-    hold[-1] = env.action_space.high[-1]
+    space = env.action_space
+    hold = ((space.low + space.high) / 2).astype(space.dtype)  # valid on every env (Go1's calves)
     env_ctrl = _rate(lambda: env.step(hold), steps)
+    if not u.cameras:  # proprio only (Go1): physics alone
+        env.close()
+        raw_ctrl = raw_step / u.n_substeps
+        nan = float("nan")
+        return {
+            "raw_mj_step_per_s": raw_step,
+            "env_physics_steps_per_s": env_ctrl * u.n_substeps,
+            "env_control_steps_per_s": env_ctrl,
+            "raw_control_steps_per_s": raw_ctrl,
+            "step_ratio": env_ctrl / raw_ctrl,
+            "raw_render_fps": nan,
+            "env_render_fps": nan,
+            "render_ratio": nan,
+        }
     camera = next(iter(u.cameras.values()))
     renderer = mujoco.Renderer(u.model, size, size)
 

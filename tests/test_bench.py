@@ -1,0 +1,54 @@
+"""Every ``bench/`` script runs to the end on a tiny setting, so none of them rots."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from crossformer_bench.data.generate import GenerateConfig, generate
+
+BENCH = Path(__file__).parents[1] / "bench"
+CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
+# Each script's tiny arguments ("{data}" is a tiny mixture folder) and a line its output has.
+TINY = {
+    "env_speed.py": (["--steps", "2", "--size", "16", CARROT, "CrossFormer/Go1-Walk-v0"], "Go1"),
+    "eval_scaling.py": (
+        ["--workers", "1", "--trials", "1", "--image-size", "16", CARROT],
+        "speed-up",
+    ),
+    "loader_speed.py": (["{data}", "--batch", "2", "--batches", "2"], "samples/s"),
+    "train_speed.py": (
+        ["{data}", "--config", "tiny", "--steps", "1", "--batch", "2"],
+        "per_head /",
+    ),
+    "policy_latency.py": (["--config", "tiny", "--repeats", "1"], "bimanual"),
+    "soak.py": (
+        ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],
+        "Carrot",
+    ),
+}
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("bench_data")
+    generate(GenerateConfig("widowx_sim", 3, image_size=16), root / "widowx_sim")
+    return root
+
+
+def test_every_bench_script_is_covered():
+    assert {p.name for p in BENCH.glob("*.py")} == set(TINY)
+
+
+@pytest.mark.parametrize("script", sorted(TINY))
+def test_bench_script_runs(script, data):
+    args, expected = TINY[script]
+    args = [a.format(data=data) for a in args]
+    done = subprocess.run(
+        [sys.executable, str(BENCH / script), *args], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert expected in done.stdout, done.stdout
