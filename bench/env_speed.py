@@ -21,7 +21,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: it picks
 
 import gymnasium as gym
 import mujoco
-import numpy as np
 
 import crossformer_bench
 from crossformer_bench import spec
