@@ -197,7 +197,7 @@ def evaluate(
 
 
 def _run_plan(out_dir, pairs, config, workers, progress, record) -> list[dict[str, Any]]:
-    """``evaluate`` once the folder is held: check run.json, skip recorded episodes, run the rest."""
+    """``evaluate`` once the folder is held: check run.json, skip recorded episodes, run others."""
     check_config(out_dir, config)
     log = out_dir / EPISODES_FILE
     done = {(e["env_id"], e["seed"]): e for e in load_episodes(log)}
