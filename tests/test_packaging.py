@@ -1,5 +1,5 @@
 """A built wheel holds every scene XML, mesh, licence and shipped checkpoint the tree has, under
-the import names the code looks them up by (``crossformer_bench.envs``, ``crossformer_bench.assets``)."""
+the import names the code looks them up by (``crossformer_bench.envs`` and ``.assets``)."""
 
 from __future__ import annotations
 

@@ -171,3 +171,14 @@ def test_policy_refuses_another_image_size_a_missing_head_and_nan_proprio(run):
     with pytest.raises(ValueError, match="non-finite"):
         policy.act(obs)
     env.close()
+
+
+def test_validation_batches_cover_every_head_equally(data):
+    from crossformer_bench.training.batching import validation_batches
+
+    roots = {n: data / n for n in ("widowx_sim", "go1_sim")}
+    w = TrainingWindows(roots, Mixture("t", {"widowx_sim": 0.95, "go1_sim": 0.05}), window=2)
+    batches = validation_batches(w, 4, 3, seed=0)
+    heads = [{w.head_of(i) for i in b} for b in batches]
+    assert [h.pop() for h in heads] == ["single_arm"] * 3 + ["quadruped"] * 3
+    assert batches == validation_batches(w, 4, 3, seed=0)

@@ -70,6 +70,19 @@ class MixtureBatchSampler(Sampler[list[int]]):
             yield self.batch(k)
 
 
+def validation_batches(
+    windows: TrainingWindows, batch_size: int, per_head: int, seed: int
+) -> list[list[int]]:
+    """``per_head`` fixed batches of each head's frames (by mixture weight within the head), so
+    every head is validated every time, however small its share of the mixture."""
+    sampler = MixtureBatchSampler(windows, batch_size, "per_head", seed, 0, 0)
+    out = []
+    for g, (_, idx, p) in enumerate(sampler.groups):
+        rng = np.random.default_rng((seed, g))
+        out.extend(rng.choice(idx, size=batch_size, p=p).tolist() for _ in range(per_head))
+    return out
+
+
 def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), jitter=0.2) -> None:
     """Random resized crop and colour jitter (brightness, contrast, saturation), in place.
 

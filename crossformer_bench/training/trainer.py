@@ -39,7 +39,11 @@ from crossformer_bench.data.windows import TrainingWindows, collate_windows
 from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.policies.checkpoint import save_checkpoint
 from crossformer_bench.policies.language import LanguageEncoder
-from crossformer_bench.training.batching import LAYOUTS, MixtureBatchSampler, to_model_batch
+from crossformer_bench.training.batching import (
+    LAYOUTS,
+    MixtureBatchSampler,
+    to_model_batch,
+)
 
 RUN_FILE = "run.json"
 METRICS_FILE = "metrics.csv"
@@ -62,7 +66,7 @@ class TrainConfig:
     grad_clip: float = 1.0
     layout: str = "per_head"
     val_every: int = 500
-    val_batches: int = 8
+    val_batches: int = 4  # per head
     checkpoint_minutes: float = 5.0
     log_every: int = 50
     workers: int = 1
@@ -244,7 +248,8 @@ def plot_learning_curve(out: Path) -> Path:
 # -- the loop -----------------------------------------------------------------------------------
 @torch.no_grad()
 def validate(model, batches: list[dict], all_groups: bool) -> dict[str, float]:
-    """Action MSE (normalised) per head and overall, over fixed validation batches."""
+    """Action MSE (normalised) per head, and their mean over heads, on fixed validation batches
+    (``validation_batches``: the same number of each head's)."""
     model.eval()
     sums: dict[str, list[float]] = {}
     for batch in batches:
