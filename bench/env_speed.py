@@ -44,32 +44,21 @@ def bench(env_id: str, steps: int, size: int) -> dict[str, float]:
     space = env.action_space
     hold = ((space.low + space.high) / 2).astype(space.dtype)  # valid on every env (Go1's calves)
     env_ctrl = _rate(lambda: env.step(hold), steps)
-    if not u.cameras:  # proprio only (Go1): physics alone
-        env.close()
-        raw_ctrl = raw_step / u.n_substeps
-        nan = float("nan")
-        return {
-            "raw_mj_step_per_s": raw_step,
-            "env_physics_steps_per_s": env_ctrl * u.n_substeps,
-            "env_control_steps_per_s": env_ctrl,
-            "raw_control_steps_per_s": raw_ctrl,
-            "step_ratio": env_ctrl / raw_ctrl,
-            "raw_render_fps": nan,
-            "env_render_fps": nan,
-            "render_ratio": nan,
-        }
-    camera = next(iter(u.cameras.values()))
-    renderer = mujoco.Renderer(u.model, size, size)
+    raw_fps = env_fps = float("nan")  # proprio-only envs (Go1) render nothing
+    if u.cameras:
+        camera = next(iter(u.cameras.values()))
+        renderer = mujoco.Renderer(u.model, size, size)
 
-    def raw_render():
-        renderer.update_scene(raw_data, camera=camera)
-        renderer.render()
+        def raw_render():
+            renderer.update_scene(raw_data, camera=camera)
+            renderer.render()
 
-    raw_fps = _rate(raw_render, steps)
-    env_fps = _rate(lambda: u.render_camera(camera), steps)
-    renderer.close()
+        raw_fps = _rate(raw_render, steps)
+        env_fps = _rate(lambda: u.render_camera(camera), steps)
+        renderer.close()
     env.close()
-    raw_ctrl = 1.0 / (u.n_substeps / raw_step + len(u.cameras) / raw_fps)
+    render_s = len(u.cameras) / raw_fps if u.cameras else 0.0
+    raw_ctrl = 1.0 / (u.n_substeps / raw_step + render_s)
     return {
         "raw_mj_step_per_s": raw_step,
         "env_physics_steps_per_s": env_ctrl * u.n_substeps,

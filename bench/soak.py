@@ -31,14 +31,6 @@ def rss_mb() -> float:
     return psutil.Process().memory_info().rss / 2**20
 
 
-def one_per_family() -> list[str]:
-    families: dict[str, str] = {}
-    for s in spec.ENVS.values():
-        if s.registered:
-            families.setdefault(s.entry_point.split(":")[0].rsplit(".", 1)[0], s.id)
-    return list(families.values())
-
-
 def soak(env_id: str, cycles: int, steps: int, makes: int, size: int) -> dict[str, float]:
     def episode(env, seed):
         env.reset(seed=seed)
@@ -78,7 +70,9 @@ def soak(env_id: str, cycles: int, steps: int, makes: int, size: int) -> dict[st
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("env_ids", nargs="*", default=one_per_family())
+    parser.add_argument(
+        "env_ids", nargs="*", default=[ids[0] for ids in spec.env_families().values()]
+    )
     parser.add_argument("--cycles", type=int, default=1000)
     parser.add_argument("--steps", type=int, default=5)
     parser.add_argument("--makes", type=int, default=50)

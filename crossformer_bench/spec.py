@@ -374,6 +374,16 @@ def registered_env_ids() -> list[str]:
     return [s.id for s in ENVS.values() if s.registered]
 
 
+def env_families() -> dict[str, list[str]]:
+    """The built env ids by family (the envs package their entry point lives in), table order."""
+    families: dict[str, list[str]] = {}
+    for s in ENVS.values():
+        if s.registered:
+            family = s.entry_point.split(":")[0].rsplit(".", 1)[0].rsplit(".", 1)[-1]
+            families.setdefault(family, []).append(s.id)
+    return families
+
+
 def paper_env_specs() -> list[EnvSpec]:
     """The rows of the paper's evaluation table (built or not), in table order."""
     return [s for s in ENVS.values() if s.evaluated]

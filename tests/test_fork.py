@@ -10,18 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from crossformer_bench.spec import ENVS
+from crossformer_bench.spec import env_families
 
 
-def _one_per_family() -> list[str]:
-    families: dict[str, str] = {}
-    for s in ENVS.values():
-        if s.registered:
-            families.setdefault(s.entry_point.split(":")[0].rsplit(".", 1)[0], s.id)
-    return list(families.values())
-
-
-@pytest.mark.parametrize("env_id", _one_per_family())
+@pytest.mark.parametrize("env_id", [ids[0] for ids in env_families().values()])
 def test_vector_envs_after_the_parent_rendered(env_id):
     script = Path(__file__).with_name("fork_check.py")
     try:

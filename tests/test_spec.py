@@ -52,3 +52,11 @@ def test_env_matches_its_spec_row(env_id):
 def test_unknown_env_id_lists_valid_ones():
     with pytest.raises(KeyError, match="WidowX-SpoonOnCloth"):
         spec.env_spec("CrossFormer/Nope-v0")
+
+
+def test_env_families_cover_every_built_env_once():
+    from crossformer_bench.spec import env_families, registered_env_ids
+
+    families = env_families()
+    assert sorted(i for ids in families.values() for i in ids) == sorted(registered_env_ids())
+    assert {"widowx", "franka", "aloha", "go1", "locobot", "tello"} <= set(families)

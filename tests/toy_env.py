@@ -9,6 +9,7 @@ info, ``is_success`` and ``score`` in the step info, and ``make_expert(noise)`` 
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -31,16 +32,7 @@ STEP = 0.2
 # The slow variant's reset takes this long: an episode that is still running when a test stops
 # the run (Ctrl-C), long enough that waiting for it would show.
 SLOW_RESET_S = 6.0
-SLOW_SPEC = EnvSpec(
-    id="Test/ToyReachSlow-v0",
-    embodiment="WidowX",
-    task="reach the target",
-    modality=LANGUAGE,
-    paper_trials=4,
-    metric=SUCCESS,
-    max_episode_steps=20,
-    entry_point="toy_env:SlowToyReachEnv",
-)
+SLOW_SPEC = replace(TOY_SPEC, id="Test/ToyReachSlow-v0", entry_point="toy_env:SlowToyReachEnv")
 
 
 class ToyReachEnv(gym.Env):
