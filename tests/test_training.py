@@ -182,3 +182,34 @@ def test_validation_batches_cover_every_head_equally(data):
     heads = [{w.head_of(i) for i in b} for b in batches]
     assert [h.pop() for h in heads] == ["single_arm"] * 3 + ["quadruped"] * 3
     assert batches == validation_batches(w, 4, 3, seed=0)
+
+
+def test_sigterm_saves_the_training_state_and_resume_continues(data, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    out = tmp_path / "run"
+    cli = str(Path(sys.executable).with_name("crossformer-bench"))
+    args = [cli, "train", "--data", str(data), "--out", str(out), "--config", "tiny",
+            "--steps", "100000", "--batch-size", "2", "--warmup", "5", "--val-every", "100000",
+            "--workers", "0", "--checkpoint-minutes", "60"]  # fmt: skip
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    metrics = out / "metrics.csv"
+    deadline = time.time() + 180
+    while time.time() < deadline and not (metrics.exists() and metrics.read_text().count("\n") > 2):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    proc.wait(timeout=60)
+    state = json.loads((out / "last/state.json").read_text())
+    assert state["step"] >= 50, state
+    steps = args.index("--steps") + 1
+    args[steps] = str(state["step"] + 5)
+    done = subprocess.run(
+        [*args, "--resume"],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads((out / "last/state.json").read_text())["step"] == state["step"] + 5

@@ -263,6 +263,20 @@ def validate(model, batches: list[dict], all_groups: bool) -> dict[str, float]:
     return out
 
 
+def _stop_on_sigterm() -> None:
+    """SIGTERM (a job scheduler, ``kill``, a background job, which ignores Ctrl-C) ends the run
+    as Ctrl-C does: the training state is saved to ``last/`` first, so ``--resume`` loses
+    nothing."""
+    import signal
+    import threading
+
+    def stop(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, stop)
+
+
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
     """Run (or continue) training; returns the run folder. See the module docstring."""
     from crossformer_bench.policies import get_learned
@@ -365,6 +379,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         state.update(step=step, wall_s=wall0 + time.perf_counter() - t0)
         _save_state(out / "last", model, optimizer, scheduler, state)
 
+    _stop_on_sigterm()
     bar = tqdm(
         total=cfg.steps,
         initial=start_step,
