@@ -388,6 +388,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     )
     model.train()
     step = start_step
+    window: dict[str, list[float]] = {}
     try:
         for batch in loader(train_windows, cfg.seed, start_step, cfg.steps, cfg.workers):
             batch = to_model_batch(batch, language, device, augment if cfg.augment else None)
@@ -401,10 +402,14 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             step += 1
             bar.update(1)
             wall = wall0 + time.perf_counter() - t0
-            if step % cfg.log_every == 0:
-                metrics |= {"lr": scheduler.get_last_lr()[0], "grad_norm": float(grad_norm)}
-                log.write(step, wall, "train", metrics)
-                bar.set_postfix(loss=f"{metrics['loss']:.3f}")
+            metrics["grad_norm"] = float(grad_norm)
+            for k, v in metrics.items():
+                window.setdefault(k, []).append(v)
+            if step % cfg.log_every == 0:  # the means since the last log line, not one batch's
+                means = {k: float(np.mean(v)) for k, v in window.items()}
+                log.write(step, wall, "train", means | {"lr": scheduler.get_last_lr()[0]})
+                bar.set_postfix(loss=f"{means['loss']:.3f}")
+                window.clear()
             if step % cfg.val_every == 0 or step == cfg.steps:
                 val = validate(model, val_batches, all_groups)
                 log.write(step, wall, "val", val)
