@@ -135,14 +135,18 @@ def load_weights(directory: Path | str = EXPERT_DIR) -> ExpertWeights:
     return ExpertWeights(layers=tuple(layers), **_read_obs_norm(directory / "obs_norm.json"))
 
 
-_CACHE: dict[Path, ExpertWeights] = {}
+_CACHE: dict[tuple[Path, int], ExpertWeights] = {}
 
 
 def cached_weights(directory: Path | str = EXPERT_DIR) -> ExpertWeights:
+    """``load_weights(directory)``, read once a process per version of its ``policy.zip`` (so
+    weights shipped over the old ones by ``train-expert --ship`` are not served stale)."""
     directory = Path(directory).resolve()
-    if directory not in _CACHE:
-        _CACHE[directory] = load_weights(directory)
-    return _CACHE[directory]
+    policy = directory / "policy.zip"
+    key = (directory, policy.stat().st_mtime_ns if policy.exists() else 0)
+    if key not in _CACHE:
+        _CACHE[key] = load_weights(directory)
+    return _CACHE[key]
 
 
 class Go1Expert:

@@ -14,6 +14,7 @@ alongside the episode (as far as the episode has got), and the curve is cached i
 from __future__ import annotations
 
 import base64
+import functools
 import hashlib
 import json
 import warnings
@@ -164,12 +165,14 @@ def reference_for(env) -> ExpertReference:
     return ref
 
 
-def expert_rollout(seed: int, steps: int = HORIZON) -> dict:
-    """Roll the expert out on ``seed`` for ``steps`` steps: digest, cumulative curve, metrics."""
+def expert_rollout(seed: int, steps: int = HORIZON, weights_dir: Path | str = EXPERT_DIR) -> dict:
+    """Roll the expert whose weights are in ``weights_dir`` out on ``seed`` for ``steps`` steps:
+    digest, cumulative curve, metrics."""
+    from crossformer_bench.envs.go1.expert import Go1Expert
     from crossformer_bench.envs.go1.walk import Go1WalkEnv
 
     env = Go1WalkEnv(expert_reference=False)
-    expert = env.make_expert(noise=0.0)
+    expert = Go1Expert(env, noise=0.0, weights_dir=weights_dir)
     obs, _ = env.reset(seed=seed)
     digest = env.state_digest()
     cum, curve, fell = 0.0, [], False
@@ -192,8 +195,9 @@ def write_reference(
     curves_for=(0,),
     workers: int = 1,
 ) -> Path:
-    """Roll the expert out on ``seeds`` (full runs, in ``workers`` processes) and write
-    ``reference.json``; the cumulative curve is kept for the seeds in ``curves_for``."""
+    """Roll the expert of ``directory`` out on ``seeds`` (full runs, in ``workers`` processes)
+    and write ``reference.json`` there; the cumulative curve is kept for the seeds in
+    ``curves_for``."""
     from crossformer_bench.envs.go1.walk import REWARD_VERSION
 
     global _shipped
@@ -210,10 +214,11 @@ def write_reference(
     if workers > 1:
         import multiprocessing
 
+        rollout = functools.partial(expert_rollout, weights_dir=directory)
         with multiprocessing.get_context("fork").Pool(workers) as pool:
-            rollouts = pool.map(expert_rollout, seeds)
+            rollouts = pool.map(rollout, seeds)
     else:
-        rollouts = [expert_rollout(seed) for seed in seeds]
+        rollouts = [expert_rollout(seed, weights_dir=directory) for seed in seeds]
     for seed, r in zip(seeds, rollouts, strict=True):
         entry = {
             "start_digest": r["start_digest"],
