@@ -24,6 +24,7 @@ from torch.utils.data import Sampler
 from crossformer_bench import spec
 from crossformer_bench.data.windows import TrainingWindows
 from crossformer_bench.policies.language import LanguageEncoder
+from crossformer_bench.policies.torch_utils import to_device
 
 LAYOUTS = ("per_head", "padded")
 
@@ -138,10 +139,4 @@ def to_model_batch(
     out = {**batch, "task": task, "observation": dict(batch["observation"])}
     if augment is not None:
         augment_images(out, augment)
-
-    def move(x):
-        if isinstance(x, dict):
-            return {k: move(v) for k, v in x.items()}
-        return x.to(device, non_blocking=True) if isinstance(x, torch.Tensor) else x
-
-    return move(out)
+    return to_device(out, device)

@@ -30,6 +30,7 @@ from crossformer_bench.policies.checkpoint import (
 from crossformer_bench.policies.crossformer.configuration import VIEWS, CrossFormerConfig
 from crossformer_bench.policies.crossformer.modeling import HEAD_NAMES, CrossFormerModel
 from crossformer_bench.policies.normalize import Normalizer
+from crossformer_bench.policies.torch_utils import to_device
 
 POLICY = "crossformer"
 
@@ -158,12 +159,6 @@ class CrossFormerPolicy(Policy):
             if cam in self.embodiment.cameras:
                 self._set_goal(cam, observation.get(key))
         self._history.append(self._frame(observation))
-        batch = _to(self._batch(), self.device)
+        batch = to_device(self._batch(), self.device)
         chunk = self.model.predict(batch, heads=[self.head])[self.head][0, -1]
         return self.normalizer.unnormalize("actions", chunk.float().cpu().numpy())
-
-
-def _to(x, device):
-    if isinstance(x, dict):
-        return {k: _to(v, device) for k, v in x.items()}
-    return x.to(device) if isinstance(x, torch.Tensor) else x
