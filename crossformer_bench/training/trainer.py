@@ -20,9 +20,6 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import shutil
-import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -36,7 +33,7 @@ from tqdm import tqdm
 from crossformer_bench.data.format import DatasetError, dataset_roots, read_manifest, read_stats
 from crossformer_bench.data.mixture import get_mixture
 from crossformer_bench.data.windows import TrainingWindows, collate_windows
-from crossformer_bench.fileio import atomic_write, config_diff
+from crossformer_bench.fileio import atomic_dir, atomic_write, config_diff
 from crossformer_bench.policies.checkpoint import save_checkpoint
 from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.training.batching import (
@@ -144,28 +141,22 @@ def _instructions(roots: dict[str, Path]) -> list[str]:
 def _save_state(path: Path, model, optimizer, scheduler, state: dict) -> None:
     from safetensors.torch import save_file
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=".last.", suffix=".tmp"))
     opt = optimizer.state_dict()
     tensors = {}
     for pid, st in opt["state"].items():
         for k, v in st.items():
             tensors[f"{pid}.{k}"] = v if torch.is_tensor(v) else torch.tensor(v)
-    save_file(
-        {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()},
-        str(tmp / "model.safetensors"),
-    )
-    save_file(
-        {k: v.cpu().contiguous() for k, v in tensors.items()}, str(tmp / "optimizer.safetensors")
-    )
     meta = {**state, "param_groups": opt["param_groups"], "scheduler": scheduler.state_dict()}
-    (tmp / "state.json").write_text(json.dumps(meta, indent=1))
-    old = path.with_name(".last.old")
-    shutil.rmtree(old, ignore_errors=True)
-    if path.exists():
-        os.replace(path, old)
-    os.replace(tmp, path)
-    shutil.rmtree(old, ignore_errors=True)
+    with atomic_dir(path) as tmp:
+        save_file(
+            {k: v.detach().cpu().contiguous() for k, v in model.state_dict().items()},
+            str(tmp / "model.safetensors"),
+        )
+        save_file(
+            {k: v.cpu().contiguous() for k, v in tensors.items()},
+            str(tmp / "optimizer.safetensors"),
+        )
+        (tmp / "state.json").write_text(json.dumps(meta, indent=1))
 
 
 def _load_state(path: Path, model, optimizer, scheduler) -> dict:
