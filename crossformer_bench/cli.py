@@ -552,6 +552,8 @@ def data_info_cmd(
             )
         console.print(table)
         for name, root in roots.items():
+            _print_coverage(name, read_manifest(root))
+        for name, root in roots.items():
             stats = read_stats(root)
             st = Table(title=f"{name} statistics")
             for col in ("key", "stat", "values"):
@@ -563,6 +565,37 @@ def data_info_cmd(
     except DatasetError as e:
         err_console.print(f"[red]error:[/] {e}")
         raise typer.Exit(1) from None
+
+
+def _print_coverage(name: str, manifest: dict) -> None:
+    """Episodes per (env, variant): the locations and layouts or object sets a dataset covers,
+    and for navigation whether any evaluation location was recorded."""
+    from crossformer_bench.data.generate import evaluation_locations
+
+    variants = manifest.get("variants")
+    if not variants:
+        return
+    table = Table(title=f"{name}: episodes per env and variant")
+    for col in ("env", "variant", "episodes"):
+        table.add_column(col)
+    for env_id, per in variants.items():
+        for variant, n in per.items():
+            table.add_row(env_id, variant or "-", str(n))
+    console.print(table)
+    if manifest["head"] != "nav":
+        return
+    leaked = sorted(
+        {v for env_id, per in variants.items() for v in per} & evaluation_locations()
+    ) or (
+        ["(this dataset was made on the evaluation maps)"]
+        if manifest.get("records_evaluation_locations")
+        else []
+    )
+    n_layouts = sum(len(per) for per in variants.values())
+    if leaked:
+        console.print(f"[red]{name} records evaluation locations:[/] {', '.join(leaked)}")
+    else:
+        console.print(f"{name}: {n_layouts} training layouts, no evaluation location.")
 
 
 @app.command("view")

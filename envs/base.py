@@ -127,6 +127,8 @@ class MujocoTaskEnv(gym.Env):
         self._task: dict[str, Any] = {}
         self._steps = 0
         self._success_ever = False
+        self.requested_variant: str | None = None
+        self.variant: str | None = None
 
     # ----- hooks -----------------------------------------------------------------------------
     def camera_names(self) -> dict[str, str]:
@@ -161,6 +163,26 @@ class MujocoTaskEnv(gym.Env):
     def _step_info(self) -> dict[str, Any]:
         """Per-step diagnostics added to ``info``; none by default."""
         return {}
+
+    def variants(self) -> tuple[str, ...]:
+        """The discrete choices a seed makes in this env (a location, an object set, a side), by
+        name; none by default. ``reset(options={"variant": name})`` forces one: the data
+        generators cover every variant evenly that way, whatever the seeds that succeed. Without
+        the option the seed draws it, as in evaluation. ``_reset_scene`` reads
+        ``requested_variant`` and sets ``variant`` to the one it used."""
+        return ()
+
+    def _check_variant(self, name: Any) -> str | None:
+        if name is None:
+            return None
+        valid = self.variants()
+        if name not in valid:
+            shown = ", ".join(map(repr, valid[:12])) + (", ..." if len(valid) > 12 else "")
+            raise ValueError(
+                f"{self.env_id}: unknown variant {name!r}; "
+                + (f"valid: {shown}" if valid else "this env has no variants")
+            )
+        return str(name)
 
     def success_evaluation(self, success: bool, **metrics: Any) -> Evaluation:
         """The evaluation of a ``success``-metric task: a sparse ``reward_success`` on the
@@ -203,13 +225,18 @@ class MujocoTaskEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self.requested_variant = self._check_variant((options or {}).get("variant"))
+        self.variant = None
         mujoco.mj_resetData(self.model, self.data)
         self._task = self._reset_scene(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0
         self._success_ever = False
         self._warnings = self._warning_counts()
-        return self._get_obs(), {"task": self._task, **self._step_info()}
+        info = {"task": self._task, **self._step_info()}
+        if self.variant is not None:
+            info["variant"] = self.variant
+        return self._get_obs(), info
 
     def check_action(self, action: Any) -> np.ndarray:
         """Validate ``action`` against the action space; raise ``ValueError`` naming the problem."""

@@ -55,7 +55,7 @@ class LanguageEncoder:
                 {t: np.asarray(v, dtype=np.float32) for t, v in zip(new, vectors, strict=True)}
             )
         zeros = np.zeros(EMBEDDING_DIM, dtype=np.float32)
-        return np.stack([self.cache[t] if t else zeros for t in texts]).astype(np.float32)
+        return np.stack([zeros, *(self.cache[t] if t else zeros for t in texts)])[1:]
 
     def save(self, path: str | os.PathLike) -> None:
         """The cache as safetensors (one tensor, the texts in its metadata)."""

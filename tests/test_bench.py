@@ -25,6 +25,11 @@ TINY = {
         "per_head /",
     ),
     "policy_latency.py": (["--config", "tiny", "--repeats", "1"], "bimanual"),
+    "nav_memorisation.py": (
+        ["--root", "{data}/nav", "--steps", "1", "--episodes", "3", "--trials", "2"]
+        + ["--workers", "1", "--config", "tiny", "--image-size", "16"],
+        "memorising the test maps is worth",
+    ),
     "soak.py": (
         ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],
         "Carrot",

@@ -17,12 +17,13 @@ from crossformer_bench import spec
 # per-dataset episode cap on steps where the env's own limit is far longer than a demonstration
 # needs (Go1 runs 25 minutes in evaluation; a demonstration walks 20 s).
 DEFAULT_EPISODES = MappingProxyType(
-    {"WidowX": 400, "Franka": 160, "ALOHA": 100, "LoCoBot": 120, "Go1": 100}
+    {"WidowX": 400, "Franka": 160, "ALOHA": 100, "LoCoBot": 144, "Go1": 100}
 )
 FALLBACK_EPISODES = 120
 EPISODE_STEPS = MappingProxyType({"Go1": 400})
 # Env arguments the generators pass, by env id: the stand-in arms draw their object (and so the
-# instruction) per seed, for language diversity in the data; evaluation keeps the spec's task.
+# instruction) per episode, for language diversity in the data; evaluation keeps the spec's task.
+# (Navigation envs are also made with ``layouts="training"``: see ``generate.env_kwargs``.)
 GENERATOR_ENV_KWARGS = MappingProxyType(
     {
         "CrossFormer/Kuka-PickPlace-v0": {"random_task": True},

@@ -1,17 +1,25 @@
 """Generators: record a dataset from its envs' experts, in worker processes, shard by shard.
 
-The plan is fixed by the arguments alone, never by the number of workers: episode ``i`` of a
-dataset is recorded on env ``env_ids[i % n]`` from seeds ``SEED_BASE + i * MAX_ATTEMPTS + a``,
-``a = 0, 1, ...`` until the expert (with noise) succeeds (or once, with ``keep_failures``), and
-episodes ``[j * K, (j + 1) * K)`` make shard ``j``. Shards are written atomically and listed in the
-manifest as they finish, so a killed run leaves whole shards only, and rerunning the same command
-skips them and writes the rest. Seeds start far from the evaluation protocols' seed ranges.
+The plan is fixed by the arguments alone, never by the number of workers (``episode_plan``):
+episode ``i`` of a dataset is recorded on env ``env_ids[i % n]``, in the variant its plan names
+(the env's discrete choices, ``variants()``: a location, an object set, a side, cycled in a seeded
+order so that every variant of an env gets the same number of episodes, give or take one), from
+seeds ``SEED_BASE + i * MAX_ATTEMPTS + a``, ``a = 0, 1, ...`` until the expert (with noise)
+succeeds (or once, with ``keep_failures``). A retry changes the seed, never the variant, so which
+seeds succeed cannot skew the coverage. Episodes ``[j * K, (j + 1) * K)`` make shard ``j``. Shards
+are written atomically and listed in the manifest as they finish, so a killed run leaves whole
+shards only, and rerunning the same command skips them and writes the rest. Seeds start far from
+the evaluation protocols' seed ranges, and navigation is recorded on the envs' procedural training
+layouts, never on the locations the evaluation scores.
 """
 
 from __future__ import annotations
 
+import importlib
 import json
-from collections.abc import Callable
+import zlib
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -68,11 +76,63 @@ class GenerateConfig:
     keep_failures: bool = False
     shard_episodes: int = SHARD_EPISODES
     format_version: int = FORMAT_VERSION
+    # Where navigation is recorded: "training" (the procedural layouts). "evaluation" records the
+    # very maps the evaluation scores, a leak kept only to measure what memorising them is worth
+    # (bench/nav_memorisation.py); such a manifest says so.
+    nav_layouts: str = "training"
 
 
-def record_episode(env: gym.Env, executor: ChunkExecutor, seed: int) -> Episode:
-    """Run one episode of ``executor`` on ``env`` from ``seed`` and record every step."""
-    obs, info = env.reset(seed=seed)
+def env_kwargs(env_id: str, dataset: DatasetSpec, config: GenerateConfig) -> dict[str, Any]:
+    """The arguments the generator makes ``env_id`` with (beside the image size)."""
+    kwargs = {"max_episode_steps": dataset.max_steps} if dataset.max_steps else {}
+    kwargs |= GENERATOR_ENV_KWARGS.get(env_id, {})
+    if dataset.head == "nav":
+        kwargs["layouts"] = config.nav_layouts
+    return kwargs
+
+
+def evaluation_locations() -> set[str]:
+    """The names of every navigation env's own locations (the ones evaluation visits); no
+    dataset records them."""
+    from crossformer_bench.spec import ENVS
+
+    out = set()
+    for env_spec in ENVS.values():
+        if env_spec.registered and EMBODIMENTS[env_spec.embodiment].head == "nav":
+            cls = gym.spec(env_spec.id).entry_point
+            if isinstance(cls, str):
+                module, _, attr = cls.partition(":")
+                cls = getattr(importlib.import_module(module), attr)
+            out |= {loc.name for loc in cls.locations}
+    return out
+
+
+def episode_plan(
+    dataset: DatasetSpec, episodes: Sequence[int], variants: Mapping[str, Sequence[str]]
+) -> list[tuple[int, str, str | None]]:
+    """``(i, env id, variant)`` of each episode ``i``: the env cycles, and the ``j``-th episode of
+    an env takes its variant ``order[j % m]`` of a permutation seeded by dataset and env, so every
+    variant is recorded within one episode of the others (None where the env has none)."""
+    n = len(dataset.env_ids)
+    out = []
+    for i in episodes:
+        env_id = dataset.env_ids[i % n]
+        names = list(variants.get(env_id, ()))
+        if not names:
+            out.append((i, env_id, None))
+            continue
+        rng = np.random.default_rng(zlib.crc32(f"{dataset.name}/{env_id}".encode()))
+        order = rng.permutation(len(names))
+        out.append((i, env_id, names[order[(i // n) % len(names)]]))
+    return out
+
+
+def record_episode(
+    env: gym.Env, executor: ChunkExecutor, seed: int, variant: str | None = None
+) -> Episode:
+    """Run one episode of ``executor`` on ``env`` from ``seed`` (in ``variant``, if given) and
+    record every step."""
+    obs, info = env.reset(seed=seed, options={"variant": variant} if variant else None)
     executor.reset(info["task"], seed=seed)
     u = env.unwrapped
     emb = EMBODIMENTS[u.task_spec.embodiment]
@@ -87,6 +147,7 @@ def record_episode(env: gym.Env, executor: ChunkExecutor, seed: int) -> Episode:
             "embodiment": emb.name,
             "head": emb.head,
             "control_hz": emb.control_hz,
+            "variant": info.get("variant", ""),
         },
     )
     ep.task = {k: np.asarray(v) for k, v in task.items() if isinstance(v, np.ndarray)}
@@ -119,13 +180,13 @@ class ShardJob:
 _ENVS: dict[str, tuple[gym.Env, ChunkExecutor]] = {}
 
 
-def _env(env_id: str, config: GenerateConfig, max_steps: int | None):
-    if env_id not in _ENVS:
-        kwargs = {"max_episode_steps": max_steps} if max_steps else {}
-        kwargs |= GENERATOR_ENV_KWARGS.get(env_id, {})
+def _env(env_id: str, dataset: DatasetSpec, config: GenerateConfig):
+    key = (env_id, config.image_size, config.noise, config.nav_layouts)
+    if key not in _ENVS:
+        kwargs = env_kwargs(env_id, dataset, config)
         env = gym.make(env_id, image_size=config.image_size, **kwargs)
-        _ENVS[env_id] = (env, ChunkExecutor(ScriptedPolicy(env, noise=config.noise)))
-    return _ENVS[env_id]
+        _ENVS[key] = (env, ChunkExecutor(ScriptedPolicy(env, noise=config.noise)))
+    return _ENVS[key]
 
 
 def generate_shard(job: ShardJob) -> dict[str, Any]:
@@ -137,22 +198,24 @@ def generate_shard(job: ShardJob) -> dict[str, Any]:
     first = job.index * cfg.shard_episodes
     last = min(cfg.episodes, first + cfg.shard_episodes)
     episodes, attempts, seeds = [], 0, []
-    for i in range(first, last):
-        env_id = ds.env_ids[i % len(ds.env_ids)]
-        env, executor = _env(env_id, cfg, ds.max_steps)
+    variants = {e: _env(e, ds, cfg)[0].unwrapped.variants() for e in ds.env_ids}
+    counts: Counter = Counter()
+    for i, env_id, variant in episode_plan(ds, range(first, last), variants):
+        env, executor = _env(env_id, ds, cfg)
         for a in range(1 if cfg.keep_failures else MAX_ATTEMPTS):
             seed = SEED_BASE + i * MAX_ATTEMPTS + a
-            ep = record_episode(env, executor, seed)
+            ep = record_episode(env, executor, seed, variant)
             attempts += 1
             if cfg.keep_failures or ep.attrs["success"]:
                 ep.attrs.update(dataset=ds.name, paper_dataset=ds.paper_dataset, noise=cfg.noise)
                 episodes.append((i, ep))
                 seeds.append(seed)
+                counts[(env_id, ep.attrs["variant"])] += 1
                 break
         else:
             raise RuntimeError(
                 f"{env_id}: the expert failed {MAX_ATTEMPTS} seeds in a row for episode {i} "
-                f"(noise {cfg.noise}); lower --noise"
+                f"(variant {variant!r}, noise {cfg.noise}); lower --noise"
             )
     path = Path(job.out) / shard_name(job.index)
     write_shard(path, ds.name, episodes)
@@ -164,8 +227,16 @@ def generate_shard(job: ShardJob) -> dict[str, Any]:
         "attempts": attempts,
         "seeds": seeds,
         "env_ids": sorted({ep.env_id for _, ep in episodes}),
+        "variants": _nested(counts),
         "sha256": sha256(path),
     }
+
+
+def _nested(counts: Mapping[tuple[str, str], int]) -> dict[str, dict[str, int]]:
+    out: dict[str, dict[str, int]] = {}
+    for (env_id, variant), n in sorted(counts.items()):
+        out.setdefault(env_id, {})[variant] = n
+    return out
 
 
 def _new_manifest(ds: DatasetSpec, config: GenerateConfig) -> dict[str, Any]:
@@ -176,7 +247,10 @@ def _new_manifest(ds: DatasetSpec, config: GenerateConfig) -> dict[str, Any]:
         "control_hz": ds.control_hz,
         "paper_dataset": ds.paper_dataset,
         "env_ids": list(ds.env_ids),
-        "env_kwargs": {i: GENERATOR_ENV_KWARGS[i] for i in ds.env_ids if i in GENERATOR_ENV_KWARGS},
+        "env_kwargs": {
+            i: env_kwargs(i, ds, config) for i in ds.env_ids if env_kwargs(i, ds, config)
+        },
+        "records_evaluation_locations": ds.head == "nav" and config.nav_layouts == "evaluation",
         "generator": {"version": __version__, "args": asdict(config)},
         "shards": [],
         "complete": False,
@@ -221,6 +295,10 @@ def generate(
         raise ValueError(f"episodes must be >= 1, got {config.episodes}")
     if config.noise < 0:
         raise ValueError(f"noise must be >= 0, got {config.noise}")
+    if config.nav_layouts not in ("training", "evaluation"):
+        raise ValueError(
+            f"nav_layouts must be 'training' or 'evaluation', got {config.nav_layouts!r}"
+        )
     ds = get_dataset(config.dataset)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -255,6 +333,11 @@ def _totals(manifest: dict[str, Any]) -> None:
     manifest["frames"] = sum(s["frames"] for s in shards)
     attempts = sum(s["attempts"] for s in shards)
     manifest["attempts"] = attempts
+    counts: Counter = Counter()
+    for s in shards:
+        for env_id, per in s.get("variants", {}).items():
+            counts.update({(env_id, v): n for v, n in per.items()})
+    manifest["variants"] = _nested(counts)
     manifest["success_rate"] = manifest["episodes"] / attempts if attempts else None
 
 

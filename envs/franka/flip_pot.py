@@ -68,9 +68,17 @@ class FrankaFlipPotEnv(FrankaTabletopEnv):
         )
         return spec
 
+    def variants(self) -> tuple[str, ...]:
+        """Which way the pot's opening is turned from facing the robot."""
+        return ("opening turned left", "opening turned right")
+
     def _layout(self, rng: np.random.Generator) -> None:
         pos = np.array([rng.uniform(0.58, 0.68), rng.uniform(-0.1, 0.1), LYING_Z])
-        side = rng.choice([-1.0, 1.0])
+        if self.requested_variant is None:
+            side = rng.choice([-1.0, 1.0])
+        else:
+            side = 1.0 if self.requested_variant == "opening turned left" else -1.0
+        self.variant = "opening turned left" if side > 0 else "opening turned right"
         yaw = np.pi + side * np.deg2rad(rng.uniform(*OPENING_TURN_DEG))
         self.set_body_pose("pot", pos, rot=lying_rotation(yaw))
 

@@ -43,8 +43,16 @@ class FrankaSweepPineconesEnv(FrankaTabletopEnv):
     env_id = "CrossFormer/Franka-SweepPinecones-v0"
     xml_file = "sweep_pinecones.xml"
 
+    def variants(self) -> tuple[str, ...]:
+        """Which side of the desk the dustpan waits on (the sponge lies on the other)."""
+        return ("pan left", "pan right")
+
     def _layout(self, rng: np.random.Generator) -> None:
-        side = float(rng.choice([-1.0, 1.0]))
+        if self.requested_variant is None:
+            side = float(rng.choice([-1.0, 1.0]))
+        else:
+            side = 1.0 if self.requested_variant == "pan left" else -1.0
+        self.variant = "pan left" if side > 0 else "pan right"
         x_pan = rng.uniform(0.5, 0.6)
         self.side = side
         self.set_mocap_pose(

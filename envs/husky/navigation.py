@@ -8,6 +8,7 @@ import numpy as np
 
 from crossformer_bench.envs.nav.layouts import HUSKY_LOCATIONS
 from crossformer_bench.envs.nav.nav_env import ROBOT, NavEnv
+from crossformer_bench.envs.nav.procedural import LayoutFamily
 
 XML_DIR = Path(__file__).parent / "xmls"
 WHEEL_RADIUS = 0.165  # m
@@ -72,6 +73,10 @@ class HuskyNavigationEnv(NavEnv):
 
     env_id = "CrossFormer/Husky-Navigation-v0"
     locations = HUSKY_LOCATIONS
+    training_families = (
+        LayoutFamily("obstacle avoidance", 20, (3.2, 3.8), wall_height=0.9, robot_radius=0.6),
+        LayoutFamily("cornering", 20, (3.0, 3.8), wall_height=0.9, robot_radius=0.6),
+    )
     robot_xml = XML_DIR / "husky.xml"
     v_max = 1.0
     w_max = 2.0

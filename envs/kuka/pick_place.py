@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from itertools import combinations
 from typing import Any
 
 import mujoco
@@ -121,14 +122,31 @@ class KukaPickPlaceEnv(PickPlaceTask, ArmTabletopEnv):
         return kr.build_spec(self.xml_file)
 
     # ----- layout ----------------------------------------------------------------------------
+    def variants(self) -> tuple[str, ...]:
+        """``"object:distractor+distractor"``: the object to move (any of the four with
+        ``random_task``, else the spec's) and the set of one or two distractors beside it."""
+        objects = list(OBJECTS) if self.random_task else [DEFAULT_OBJECT]
+        return tuple(
+            f"{obj}:{'+'.join(c)}"
+            for obj in objects
+            for n in (1, 2)
+            for c in combinations([o for o in OBJECTS if o != obj], n)
+        )
+
     def _layout(self, rng: np.random.Generator) -> None:
         names = list(OBJECTS)
-        self.object_body = (
-            names[int(rng.integers(len(names)))] if self.random_task else DEFAULT_OBJECT
-        )
-        others = [n for n in names if n != self.object_body]
-        n_distractors = int(rng.integers(1, 3))
-        chosen = [others[i] for i in rng.choice(len(others), size=n_distractors, replace=False)]
+        if self.requested_variant is None:
+            self.object_body = (
+                names[int(rng.integers(len(names)))] if self.random_task else DEFAULT_OBJECT
+            )
+            others = [n for n in names if n != self.object_body]
+            n_distractors = int(rng.integers(1, 3))
+            picks = rng.choice(len(others), size=n_distractors, replace=False)
+            chosen = [others[i] for i in picks]
+        else:
+            self.object_body, rest = self.requested_variant.split(":")
+            chosen = rest.split("+")
+        self.variant = f"{self.object_body}:{'+'.join(sorted(chosen, key=names.index))}"
         placed = [self.object_body, *chosen]
         radii = [BIN_CLEARANCE] + [OBJECT_CLEARANCE] * len(placed)
         pts = sample_positions(

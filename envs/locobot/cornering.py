@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from crossformer_bench.envs.locobot.locobot import LoCoBotNavEnv
 from crossformer_bench.envs.nav.layouts import LOCOBOT_LOCATIONS
+from crossformer_bench.envs.nav.procedural import LayoutFamily
 
 
 class LoCoBotCorneringEnv(LoCoBotNavEnv):
@@ -18,4 +19,5 @@ class LoCoBotCorneringEnv(LoCoBotNavEnv):
     """
 
     env_id = "CrossFormer/LoCoBot-Cornering-v0"
+    training_families = (LayoutFamily("cornering", 24, width=(1.6, 2.2)),)
     locations = LOCOBOT_LOCATIONS["cornering"]

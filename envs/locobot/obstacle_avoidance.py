@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from crossformer_bench.envs.locobot.locobot import LoCoBotNavEnv
 from crossformer_bench.envs.nav.layouts import LOCOBOT_LOCATIONS
+from crossformer_bench.envs.nav.procedural import LayoutFamily
 
 
 class LoCoBotObstacleAvoidanceEnv(LoCoBotNavEnv):
@@ -19,4 +20,5 @@ class LoCoBotObstacleAvoidanceEnv(LoCoBotNavEnv):
     """
 
     env_id = "CrossFormer/LoCoBot-ObstacleAvoidance-v0"
+    training_families = (LayoutFamily("obstacle avoidance", 24, width=(2.2, 3.0)),)
     locations = LOCOBOT_LOCATIONS["obstacle avoidance"]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from crossformer_bench.envs.locobot.locobot import LoCoBotNavEnv
 from crossformer_bench.envs.nav.layouts import LOCOBOT_LOCATIONS
+from crossformer_bench.envs.nav.procedural import LayoutFamily
 
 
 class LoCoBotSharpCorneringEnv(LoCoBotNavEnv):
@@ -19,4 +20,5 @@ class LoCoBotSharpCorneringEnv(LoCoBotNavEnv):
     """
 
     env_id = "CrossFormer/LoCoBot-SharpCornering-v0"
+    training_families = (LayoutFamily("sharp cornering", 24, width=(1.5, 1.8)),)
     locations = LOCOBOT_LOCATIONS["sharp cornering"]

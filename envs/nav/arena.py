@@ -7,6 +7,8 @@ texture and carries coloured posters at irregular spacing; a location's look is 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import mujoco
 import numpy as np
 
@@ -14,7 +16,34 @@ from crossformer_bench.envs.nav.layouts import SPACING, Location
 
 WALL_THICKNESS = 0.1
 END_MARGIN = 1.0  # the corridor's end walls stand this far beyond its polyline's ends (m)
-_TEXTURES = ("checker", "flat", "gradient")
+
+
+@dataclass(frozen=True)
+class Palette:
+    """The ranges a location's look is drawn from: wall colours, builtin textures and their
+    repeat, poster sizes and spacing (m)."""
+
+    wall_colour: tuple[float, float] = (0.15, 0.95)
+    textures: tuple[str, ...] = ("checker", "flat", "gradient")
+    texrepeat: tuple[float, float] = (2.0, 1.0)
+    poster_width: tuple[float, float] = (0.15, 0.45)
+    poster_height: tuple[float, float] = (0.15, 0.4)
+    poster_gap: tuple[float, float] = (0.8, 2.5)
+
+
+# The evaluation locations' look (fixed by their index); the training layouts draw theirs from a
+# wider palette, so a policy meets walls and posters at test time that it never trained on.
+PALETTES = {
+    "evaluation": Palette(),
+    "training": Palette(
+        wall_colour=(0.05, 1.0),
+        textures=("checker", "flat", "gradient", "checker", "flat"),
+        texrepeat=(1.0, 1.0),
+        poster_width=(0.1, 0.6),
+        poster_height=(0.1, 0.5),
+        poster_gap=(0.6, 3.0),
+    ),
+}
 
 
 def offset_polyline(points: np.ndarray, d: float) -> np.ndarray:
@@ -45,15 +74,19 @@ def location_origin(index: int) -> np.ndarray:
     return np.array([SPACING * index, 0.0])
 
 
-def add_materials(spec: mujoco.MjSpec, rng: np.random.Generator, n: int, prefix: str) -> list[str]:
+def add_materials(
+    spec: mujoco.MjSpec, rng: np.random.Generator, n: int, prefix: str, palette: Palette
+) -> list[str]:
     """``n`` wall materials, each with its own colours and builtin texture."""
     names = []
+    textures = palette.textures
     for i in range(n):
-        c1, c2 = rng.uniform(0.15, 0.95, 3), rng.uniform(0.15, 0.95, 3)
+        c1, c2 = rng.uniform(*palette.wall_colour, 3), rng.uniform(*palette.wall_colour, 3)
+        builtin = textures[i % len(textures)].upper()
         tex = spec.add_texture(
             name=f"{prefix}tex{i}",
             type=mujoco.mjtTexture.mjTEXTURE_2D,
-            builtin=getattr(mujoco.mjtBuiltin, f"mjBUILTIN_{_TEXTURES[i % 3].upper()}"),
+            builtin=getattr(mujoco.mjtBuiltin, f"mjBUILTIN_{builtin}"),
             rgb1=c1,
             rgb2=c2,
             width=64,
@@ -62,7 +95,9 @@ def add_materials(spec: mujoco.MjSpec, rng: np.random.Generator, n: int, prefix:
             random=0.03,
             markrgb=rng.uniform(0, 1, 3),
         )
-        mat = spec.add_material(name=f"{prefix}mat{i}", texrepeat=[2, 1], texuniform=True)
+        mat = spec.add_material(
+            name=f"{prefix}mat{i}", texrepeat=list(palette.texrepeat), texuniform=True
+        )
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
         names.append(mat.name)
     return names
@@ -84,7 +119,7 @@ def _wall(body, name: str, a: np.ndarray, b: np.ndarray, height: float, material
     )
 
 
-def _posters(body, name: str, a: np.ndarray, b: np.ndarray, side: float, rng, height: float):
+def _posters(body, name: str, a, b, side: float, rng, height: float, palette: Palette):
     """Coloured panels along the wall a->b, on its ``side`` (+1 left of a->b, -1 right)."""
     v = b - a
     length = float(np.linalg.norm(v))
@@ -94,7 +129,7 @@ def _posters(body, name: str, a: np.ndarray, b: np.ndarray, side: float, rng, he
     s = rng.uniform(0.3, 1.5)
     k = 0
     while s < length - 0.3:
-        w, h = rng.uniform(0.15, 0.45), rng.uniform(0.15, 0.4)
+        w, h = rng.uniform(*palette.poster_width), rng.uniform(*palette.poster_height)
         z = rng.uniform(0.25, min(height, 1.6) - 0.2)
         p = a + s * u + n * (WALL_THICKNESS / 2 + 0.006)
         body.add_geom(
@@ -107,16 +142,18 @@ def _posters(body, name: str, a: np.ndarray, b: np.ndarray, side: float, rng, he
             contype=0,
             conaffinity=0,
         )
-        s += rng.uniform(0.8, 2.5)
+        s += rng.uniform(*palette.poster_gap)
         k += 1
 
 
 def add_location(spec: mujoco.MjSpec, loc: Location, index: int) -> None:
-    """Walls (both sides, both ends), posters and obstacles of ``loc`` at location ``index``."""
-    rng = np.random.default_rng(1000 + index)
+    """Walls (both sides, both ends), posters and obstacles of ``loc`` at location ``index``;
+    their look is drawn from ``loc.look`` (by default the index) and ``loc.palette``."""
+    rng = np.random.default_rng(1000 + index if loc.look is None else loc.look)
+    palette = PALETTES[loc.palette]
     origin = location_origin(index)
     prefix = f"loc{index}_"
-    mats = add_materials(spec, rng, 6, prefix)
+    mats = add_materials(spec, rng, 6, prefix, palette)
     body = spec.worldbody.add_body(name=f"{prefix}walls", pos=[origin[0], origin[1], 0])
     centre = extended(np.asarray(loc.corridor), END_MARGIN)
     half = loc.width / 2 + WALL_THICKNESS / 2
@@ -126,7 +163,7 @@ def add_location(spec: mujoco.MjSpec, loc: Location, index: int) -> None:
         for a, b in zip(line[:-1], line[1:], strict=True):
             name = f"{prefix}wall{k}"
             _wall(body, name, a, b, loc.wall_height, mats[k % len(mats)])
-            _posters(body, name, a, b, -side, rng, loc.wall_height)
+            _posters(body, name, a, b, -side, rng, loc.wall_height, palette)
             k += 1
     for end in (0, -1):
         left, right = offset_polyline(centre, half)[end], offset_polyline(centre, -half)[end]

@@ -29,7 +29,8 @@ class Obstacle:
 
 @dataclass(frozen=True)
 class Location:
-    """One location: ``corridor`` centre polyline (m), ``width``, ``obstacles``, ``route``."""
+    """One location: ``corridor`` centre polyline (m), ``width``, ``obstacles``, ``route``; the
+    evaluation's are written out here, the training layouts drawn by ``procedural.py``."""
 
     name: str
     corridor: tuple[tuple[float, float], ...]
@@ -37,6 +38,8 @@ class Location:
     route: tuple[tuple[float, float], ...]
     obstacles: tuple[Obstacle, ...] = ()
     wall_height: float = 1.2
+    look: int | None = None  # seeds the walls' colours and posters; None: by arena index
+    palette: str = "evaluation"  # the arena's palette they are drawn from
 
     def points(self, origin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Corridor and route polylines in world coordinates, for a location at ``origin``."""
@@ -235,4 +238,13 @@ RACECAR_LOCATIONS: tuple[Location, ...] = (
         route=rounded(((0.0, 0.0), (9.0, 0.0), (9.0, 9.0), (17.0, 9.0)), RACECAR_TURN_RADIUS),
         wall_height=0.6,
     ),
+)
+
+
+# Every env's own locations: the places evaluation visits, which no dataset records.
+EVALUATION_LOCATIONS: tuple[Location, ...] = (
+    *(loc for locs in LOCOBOT_LOCATIONS.values() for loc in locs),
+    *TELLO_LOCATIONS,
+    *HUSKY_LOCATIONS,
+    *RACECAR_LOCATIONS,
 )

@@ -11,6 +11,7 @@ policy its subgoals.
 from __future__ import annotations
 
 import math
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ from gymnasium import spaces
 from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv, quat_yaw
 from crossformer_bench.envs.nav.arena import build_arena, location_origin
 from crossformer_bench.envs.nav.layouts import Location
+from crossformer_bench.envs.nav.procedural import LayoutFamily, training_layouts
 from crossformer_bench.envs.nav.topomap import (
     GroundTruthLocalizer,
     Localizer,
@@ -31,8 +33,10 @@ from crossformer_bench.spec import GOAL_IMAGE_NAV, IMAGE_NAV
 
 GOAL_RADIUS = 0.4  # m: closest to the goal node and this near its pose ends the episode
 ROBOT = "robot_"  # prefix of the attached robot's names
-# Recorded maps, shared by every env instance of a process: (env id, location, image size).
-_MAPS: dict[tuple[str, int, tuple[int, int]], TopologicalMap] = {}
+LAYOUT_SETS = ("evaluation", "training")
+# Recorded maps, shared by every env instance of a process: (env id, layout set, location, image
+# size).
+_MAPS: dict[tuple[str, str, int, tuple[int, int]], TopologicalMap] = {}
 
 
 def arc_command(waypoint: np.ndarray, period: float, v_max: float, w_max: float):
@@ -80,14 +84,18 @@ class NavEnv(MujocoTaskEnv):
     robot's ``pose``; ``partial_success`` is ``score >= 0.5``.
 
     ## Arguments
-    ``image_size``, ``render_mode`` ("rgb_array", a chase view), ``render_size``, and
-    ``localizer``: names the closest node from the image and pose (default: ground truth).
-    ``reset(options={"location": k})`` picks a location; otherwise seed ``s`` uses location
+    ``image_size``, ``render_mode`` ("rgb_array", a chase view), ``render_size``,
+    ``localizer``: names the closest node from the image and pose (default: ground truth), and
+    ``layouts``: ``"evaluation"`` (default: the env's own locations, the ones the protocols
+    score) or ``"training"``: the procedural layouts of ``training_families`` (``procedural.py``),
+    the only places the data generators record. ``reset(options={"location": k})`` or
+    ``{"variant": name}`` picks a location; otherwise seed ``s`` uses location
     ``s % n_locations``, so the paper protocol's seeds 0..n-1 visit every location once. Seeds also
     draw the start pose: up to 0.15 m and 0.25 rad from the map's start.
     """
 
     locations: tuple[Location, ...] = ()
+    training_families: tuple[LayoutFamily, ...] = ()  # none: zero-shot, never recorded
     robot_xml: Path
     physics_dt = 0.005  # s
     node_spacing = 0.5  # m of travel between two recorded nodes
@@ -102,9 +110,21 @@ class NavEnv(MujocoTaskEnv):
         render_mode: str | None = None,
         render_size: tuple[int, int] | int | None = None,
         localizer: Localizer | None = None,
+        layouts: str = "evaluation",
     ):
+        if layouts not in LAYOUT_SETS:
+            raise ValueError(f"layouts must be one of {LAYOUT_SETS}, got {layouts!r}")
+        if layouts == "training":
+            if not self.training_families:
+                raise ValueError(
+                    f"{self.env_id} has no training layouts: its embodiment is zero-shot"
+                )
+            self.locations = training_layouts(
+                self.training_families, zlib.crc32(self.env_id.encode())
+            )
         if not self.locations:
             raise ValueError(f"{type(self).__name__} has no locations")
+        self.layouts = layouts
         spec = build_arena(self.locations)
         spec.option.timestep = self.physics_dt
         robot = mujoco.MjSpec.from_file(str(self.robot_xml))
@@ -181,7 +201,7 @@ class NavEnv(MujocoTaskEnv):
         """The location's topological map, recorded by an expert traversal on first use (and
         shared with the process's other instances of this env at this image size)."""
         k = self.location if location is None else location
-        key = (self.env_id, k, self.image_size)
+        key = (self.env_id, self.layouts, k, self.image_size)
         if key not in _MAPS:
             _MAPS[key] = self._record_map(k)
         return _MAPS[key]
@@ -233,9 +253,15 @@ class NavEnv(MujocoTaskEnv):
         info["task"][IMAGE_NAV] = obs[GOAL_IMAGE_NAV].copy()
         return obs, info
 
+    def variants(self) -> tuple[str, ...]:
+        """The locations, by name."""
+        return tuple(loc.name for loc in self.locations)
+
     def _reset_scene(self, rng: np.random.Generator) -> dict[str, Any]:
         n = len(self.locations)
         k = self._options.get("location")
+        if self.requested_variant is not None:
+            k = self.variants().index(self.requested_variant)
         if k is None:
             k = self._seed % n if self._seed is not None else int(rng.integers(n))
         if not isinstance(k, int | np.integer) or not 0 <= k < n:
@@ -243,6 +269,7 @@ class NavEnv(MujocoTaskEnv):
         topomap = self.topomap(int(k))
         mujoco.mj_resetData(self.model, self.data)
         self.location = int(k)
+        self.variant = self.locations[self.location].name
         x, y, yaw = topomap.poses[0]
         r, a = rng.uniform(0, self.start_jitter[0]), rng.uniform(-np.pi, np.pi)
         yaw += rng.uniform(-self.start_jitter[1], self.start_jitter[1])

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from crossformer_bench.envs.nav.layouts import RACECAR_LOCATIONS
+from crossformer_bench.envs.nav.layouts import RACECAR_LOCATIONS, RACECAR_TURN_RADIUS
 from crossformer_bench.envs.nav.nav_env import ROBOT, NavEnv
+from crossformer_bench.envs.nav.procedural import LayoutFamily
 
 XML_DIR = Path(__file__).parent / "xmls"
 WHEEL_RADIUS = 0.05  # m
@@ -94,6 +95,16 @@ class RacecarNavigationEnv(NavEnv):
 
     env_id = "CrossFormer/Racecar-Navigation-v0"
     locations = RACECAR_LOCATIONS
+    training_families = (
+        LayoutFamily(
+            "cornering",
+            24,
+            (2.8, 3.4),
+            wall_height=0.6,
+            turn_radius=RACECAR_TURN_RADIUS,
+            robot_radius=0.3,
+        ),
+    )
     robot_xml = XML_DIR / "racecar.xml"
     physics_dt = 0.005
     v_max = 1.0

@@ -8,6 +8,7 @@ solved scene looks like and decides success. The expert (``expert.py``) reads th
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import combinations
 from pathlib import Path
 
 import numpy as np
@@ -118,10 +119,23 @@ class WidowXTabletopEnv(PickPlaceTask, ArmTabletopEnv):
         super().__init__(image_size, render_mode, render_size)
 
     # ----- layout ----------------------------------------------------------------------------
+    def variants(self) -> tuple[str, ...]:
+        """The distractor sets an episode can draw, e.g. ``"distractor_can+distractor_ball"``
+        (``"none"`` for an empty one)."""
+        lo, hi = self.num_distractors
+        sets = (c for n in range(lo, hi + 1) for c in combinations(DISTRACTORS, n))
+        return tuple("+".join(c) or "none" for c in sets)
+
     def _layout(self, rng: np.random.Generator) -> None:
         """Place object, target and distractors (task subclasses set their z and yaw ranges)."""
-        n = int(rng.integers(self.num_distractors[0], self.num_distractors[1] + 1))
-        chosen = rng.choice(len(DISTRACTORS), size=n, replace=False)
+        if self.requested_variant is None:
+            n = int(rng.integers(self.num_distractors[0], self.num_distractors[1] + 1))
+            chosen = rng.choice(len(DISTRACTORS), size=n, replace=False)
+        else:
+            names = [] if self.requested_variant == "none" else self.requested_variant.split("+")
+            chosen = np.array([DISTRACTORS.index(d) for d in names], dtype=int)
+            n = len(chosen)
+        self.variant = "+".join(DISTRACTORS[i] for i in sorted(chosen)) or "none"
         radii = [self.object_clearance, self.target_clearance] + [DISTRACTOR_RADIUS] * n
         pts = sample_positions(
             rng, len(radii), LAYOUT_LOW, LAYOUT_HIGH, (0.0, REACH), lambda i, j: radii[i] + radii[j]

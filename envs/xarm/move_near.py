@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from itertools import combinations, permutations
 from typing import Any
 
 import mujoco
@@ -119,14 +120,32 @@ class XArmMoveNearEnv(PickPlaceTask, ArmTabletopEnv):
         return xr.build_spec(self.xml_file)
 
     # ----- layout ----------------------------------------------------------------------------
+    def variants(self) -> tuple[str, ...]:
+        """``"object>target:distractor+..."``: the pair (any ordered pair with ``random_task``,
+        else the spec's) and the set of distractors placed beside it (one or more)."""
+        names = list(OBJECTS)
+        pairs = permutations(names, 2) if self.random_task else [DEFAULT_PAIR]
+        out = []
+        for obj, target in pairs:
+            rest = [n for n in names if n not in (obj, target)]
+            for n in range(1, len(rest) + 1):
+                out += [f"{obj}>{target}:{'+'.join(c)}" for c in combinations(rest, n)]
+        return tuple(out)
+
     def _layout(self, rng: np.random.Generator) -> None:
         names = list(OBJECTS)
-        if self.random_task:
-            order = [names[i] for i in rng.permutation(len(names))]
-        else:  # the spec's pair first, then the distractors in a seeded order
-            rest = [n for n in names if n not in DEFAULT_PAIR]
-            order = [*DEFAULT_PAIR, *(rest[i] for i in rng.permutation(len(rest)))]
-        placed = order[: int(rng.integers(3, len(names) + 1))]
+        if self.requested_variant is not None:
+            pair, rest = self.requested_variant.split(":")
+            placed = [*pair.split(">"), *rest.split("+")]
+        else:
+            if self.random_task:
+                order = [names[i] for i in rng.permutation(len(names))]
+            else:  # the spec's pair first, then the distractors in a seeded order
+                rest = [n for n in names if n not in DEFAULT_PAIR]
+                order = [*DEFAULT_PAIR, *(rest[i] for i in rng.permutation(len(rest)))]
+            placed = order[: int(rng.integers(3, len(names) + 1))]
+        distractors = sorted(placed[2:], key=names.index)
+        self.variant = f"{placed[0]}>{placed[1]}:{'+'.join(distractors)}"
         self.object_body, self.target_body = placed[0], placed[1]
         pts = sample_positions(
             rng, len(placed), LAYOUT_LOW, LAYOUT_HIGH, REACH, lambda i, j: CLEARANCE
