@@ -13,6 +13,7 @@ from typing import Any
 import gymnasium as gym
 
 from crossformer_bench.policies.base import ChunkExecutor, Policy
+from crossformer_bench.policies.blind import MeanActionPolicy, ReplayPolicy
 from crossformer_bench.policies.crossformer.configuration import CONFIGS as CROSSFORMER_CONFIGS
 from crossformer_bench.policies.crossformer.configuration import get_config as crossformer_config
 from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
@@ -25,6 +26,9 @@ POLICIES: dict[str, Callable[..., Policy]] = {
     # Each env's reference expert (scripted, or the RL expert for Go1): the same policy.
     "expert": ScriptedPolicy,
     "random": RandomPolicy,
+    # Blind floors: open-loop replay of an expert demo, and the expert's mean action.
+    "replay": ReplayPolicy,
+    "mean-action": MeanActionPolicy,
     "crossformer": CrossFormerPolicy,
 }
 

@@ -84,3 +84,49 @@ def test_random_policy_repeats_under_seed():
     p.reset({}, seed=3)
     np.testing.assert_array_equal(a, p.act({}))
     assert np.all((a >= -1) & (a <= 1))
+
+
+def _blind_rollout(env, policy, seed):
+    obs, info = env.reset(seed=seed)
+    policy.reset(info["task"], seed=seed)
+    return np.concatenate(
+        [policy.act({k: np.zeros_like(v) for k, v in obs.items()}) for _ in range(5)]
+    )
+
+
+def test_replay_plays_the_expert_demo_of_another_seed_blind():
+    from crossformer_bench.policies.blind import BLIND_SEED_BASE, expert_demo
+
+    env = gym.make("CrossFormer/WidowX-CarrotOnPlate-v0", image_size=8)
+    replay = make_policy("replay", env)
+    a = _blind_rollout(env, replay, 3)
+    assert np.array_equal(a, _blind_rollout(env, replay, 3))  # seeded, and blind to the images
+    assert not np.array_equal(a, _blind_rollout(env, replay, 4))
+    env.reset(seed=3)
+    demo = expert_demo(env, BLIND_SEED_BASE + 3, env.unwrapped.variant)
+    assert np.array_equal(a, demo[:5])
+    env.close()
+
+
+def test_replay_keeps_the_episode_variant_and_mean_action_drives_straight_on_nav():
+    from crossformer_bench.policies import blind
+
+    env = gym.make("CrossFormer/LoCoBot-Cornering-v0", image_size=8)
+    replay = make_policy("replay", env)
+    env.reset(seed=1)
+    replay.reset({}, seed=1)
+    demo_env = blind._PRIVATE["CrossFormer/LoCoBot-Cornering-v0"]
+    assert demo_env.unwrapped.location == env.unwrapped.location == 1
+    mean = make_policy("mean-action", env).act({})
+    u = env.unwrapped
+    assert np.allclose(mean, [[u.expert_speed / 4.0, 0.0]])
+    env.close()
+
+
+def test_mean_action_is_the_expert_mean_on_manipulation():
+    env = gym.make("CrossFormer/WidowX-CarrotOnPlate-v0", image_size=8)
+    mean = make_policy("mean-action", env)
+    a = mean.act({})
+    assert a.shape == (1, 7) and np.all(np.abs(a) <= 1.0)
+    assert np.array_equal(a, make_policy("mean-action", env).act({}))
+    env.close()
