@@ -180,6 +180,12 @@ def test_generate_refuses_other_arguments_and_bad_input(tmp_path):
         generate(
             GenerateConfig(FAST, 2, noise=0.3, image_size=16, shard_episodes=2), tmp_path / "a"
         )
+    with pytest.raises(GeneratorConfigMismatch, match="plan_version: 2 there, 1 now"):
+        generate(
+            GenerateConfig(FAST, 2, image_size=16, shard_episodes=2, plan_version=1), tmp_path / "a"
+        )
+    with pytest.raises(ValueError, match="nav_layouts must be"):
+        generate(GenerateConfig(FAST, 2, nav_layouts="test"), tmp_path / "c")
     with pytest.raises(ValueError, match="unknown dataset"):
         generate(GenerateConfig("nope", 2), tmp_path / "b")
     with pytest.raises(ValueError, match="zero-shot"):

@@ -58,6 +58,9 @@ from crossformer_bench.spec import EMBODIMENTS, LANGUAGE_INSTRUCTION
 SEED_BASE = 10_000_000
 MAX_ATTEMPTS = 50
 SHARD_EPISODES = 10
+# The episode plan's version, part of every manifest's arguments: a folder generated under an
+# older plan (2: variants planned, navigation on training layouts) is refused, never resumed.
+PLAN_VERSION = 2
 INFO_SUFFIXES = ("tcp_pos", "pose", "closest_node", "subgoal_node")
 
 
@@ -80,6 +83,7 @@ class GenerateConfig:
     # very maps the evaluation scores, a leak kept only to measure what memorising them is worth
     # (bench/nav_memorisation.py); such a manifest says so.
     nav_layouts: str = "training"
+    plan_version: int = PLAN_VERSION
 
 
 def env_kwargs(env_id: str, dataset: DatasetSpec, config: GenerateConfig) -> dict[str, Any]:
