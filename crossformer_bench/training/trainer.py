@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import threading
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -254,18 +255,17 @@ def validate(model, batches: list[dict], all_groups: bool) -> dict[str, float]:
     return out
 
 
-def _stop_on_sigterm() -> None:
+def _stop_on_sigterm() -> threading.Event:
     """SIGTERM (a job scheduler, ``kill``, a background job, which ignores Ctrl-C) ends the run
     as Ctrl-C does: the training state is saved to ``last/`` first, so ``--resume`` loses
-    nothing."""
+    nothing. The handler only sets the returned event; the loop stops at the end of its step
+    (an exception raised from inside a torch or I/O call could leave a lock held)."""
     import signal
-    import threading
 
-    def stop(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
-
+    stop = threading.Event()
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, stop)
+        signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
+    return stop
 
 
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
@@ -370,7 +370,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         state.update(step=step, wall_s=wall0 + time.perf_counter() - t0)
         _save_state(out / "last", model, optimizer, scheduler, state)
 
-    _stop_on_sigterm()
+    stopping = _stop_on_sigterm()
     bar = tqdm(
         total=cfg.steps,
         initial=start_step,
@@ -429,6 +429,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             if time.perf_counter() - last_save > 60 * cfg.checkpoint_minutes:
                 save_last(step)
                 last_save = time.perf_counter()
+            if stopping.is_set():
+                raise KeyboardInterrupt("SIGTERM")
     finally:
         bar.close()
         if step > start_step:
