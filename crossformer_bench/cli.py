@@ -24,7 +24,12 @@ from crossformer_bench.evaluation import (
 )
 from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, RunLocked, plan
 from crossformer_bench.fileio import atomic_write
-from crossformer_bench.policies import POLICIES
+from crossformer_bench.policies import (
+    POLICIES,
+    PolicyLoadError,
+    available_policies,
+    resolve_policy,
+)
 from crossformer_bench.spec import EMBODIMENTS, ENVS, EnvSpec, paper_env_specs
 
 app = typer.Typer(
@@ -57,11 +62,13 @@ def list_envs() -> None:
             "yes" if s.registered else "no",
         )
     console.print(table)
-    policies = Table(title="policies (--policy)")
+    policies = Table(title="policies (--policy NAME, or --policy package.module:Factory)")
     policies.add_column("name", no_wrap=True)
+    policies.add_column("from", no_wrap=True)
     policies.add_column("what it is")
-    for name, factory in POLICIES.items():
-        policies.add_row(name, (factory.__doc__ or "").strip().splitlines()[0])
+    for name, (factory, origin) in available_policies().items():
+        doc = (factory.__doc__ or "").strip().splitlines() if factory else []
+        policies.add_row(name, origin if factory else "[red]broken[/]", doc[0] if doc else origin)
     console.print(policies)
 
 
@@ -100,7 +107,12 @@ def _resolve_suite(values: list[str]) -> tuple[list[EnvSpec], list[str]]:
 
 @app.command("evaluate")
 def evaluate_cmd(
-    policy: Annotated[str, typer.Option(help=f"Policy name: {', '.join(POLICIES)}.")],
+    policy: Annotated[
+        str,
+        typer.Option(
+            help=f"{', '.join(POLICIES)}, an installed plugin, or package.module:Factory."
+        ),
+    ],
     suite: Annotated[
         list[str] | None,
         typer.Option(
@@ -148,16 +160,16 @@ def evaluate_cmd(
     ] = None,
 ) -> None:
     """Evaluate a policy; writes episodes.jsonl, results.md, results.png and submission.csv."""
-    if policy not in POLICIES:
-        raise typer.BadParameter(
-            f"unknown policy {policy!r}; valid policies:{_valid(POLICIES)}", param_hint="--policy"
-        )
+    try:
+        factory, _ = resolve_policy(policy)
+    except PolicyLoadError as e:
+        raise typer.BadParameter(str(e), param_hint="--policy") from None
     if protocol not in PROTOCOLS:
         raise typer.BadParameter(
             f"unknown protocol {protocol!r}; valid protocols:{_valid(PROTOCOLS)}",
             param_hint="--protocol",
         )
-    takes = inspect.signature(POLICIES[policy]).parameters.get("checkpoint")
+    takes = _parameters(factory).get("checkpoint")
     if checkpoint is not None and takes is None:
         raise typer.BadParameter(
             f"policy {policy!r} takes no checkpoint", param_hint="--checkpoint"
@@ -167,7 +179,7 @@ def evaluate_cmd(
             f"policy {policy!r} needs a --checkpoint (a folder from `crossformer-bench train`)",
             param_hint="--checkpoint",
         )
-    image_size = _image_size(policy, checkpoint, image_size)
+    image_size = _image_size(factory, checkpoint, image_size)
     proto = PROTOCOLS[protocol]
     wanted = [v for item in (suite or []) + (env_ids or []) for v in item.split(",") if v]
     specs, missing = _resolve_suite(wanted or ["paper"])
@@ -231,10 +243,17 @@ def evaluate_cmd(
     )
 
 
-def _image_size(policy: str, checkpoint: Path | None, asked: int | None) -> int:
+def _parameters(factory) -> dict[str, inspect.Parameter]:
+    try:
+        return dict(inspect.signature(factory).parameters)
+    except (TypeError, ValueError):  # a builtin or C factory: let it take what it takes
+        return {}
+
+
+def _image_size(factory, checkpoint: Path | None, asked: int | None) -> int:
     """The evaluation's image size: a checkpoint's training size (a policy trained at one size
     never silently sees another), else ``asked`` or 128."""
-    trained_at = getattr(POLICIES[policy], "checkpoint_image_size", None)
+    trained_at = getattr(factory, "checkpoint_image_size", None)
     if checkpoint is None or trained_at is None:
         return asked or 128
     from crossformer_bench.policies.checkpoint import CheckpointError

@@ -6,6 +6,9 @@
 
 from __future__ import annotations
 
+import importlib
+import os
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -50,15 +53,90 @@ LEARNED: dict[str, LearnedPolicy] = {
 }
 
 
-def make_policy(name: str, env: gym.Env, **kwargs) -> Policy:
-    """Build the policy ``name`` for ``env``; an unknown name lists the valid ones."""
+# Installed packages register policies under this entry-point group (``name = "pkg.mod:Factory"``).
+ENTRY_POINT_GROUP = "crossformer_bench.policies"
+
+
+class PolicyLoadError(ValueError):
+    """A policy name that names nothing, a factory that does not import, or one that builds
+    something other than a ``Policy``; the message names it."""
+
+
+def _entry_points() -> dict[str, Any]:
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _import_factory(path: str) -> Callable[..., Policy]:
+    module_name, _, attr = path.partition(":")
+    if not module_name or not attr:
+        raise PolicyLoadError(f"policy {path!r}: a plugin is 'package.module:Factory'")
+    if os.getcwd() not in sys.path:  # a module beside the user, as `python -m` would find it
+        sys.path.insert(0, os.getcwd())
     try:
-        factory = POLICIES[name]
-    except KeyError:
-        raise ValueError(
-            f"unknown policy {name!r}; valid policies: {', '.join(POLICIES)}"
-        ) from None
-    return factory(env, **kwargs)
+        obj = importlib.import_module(module_name)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except Exception as e:
+        raise PolicyLoadError(f"policy {path!r} did not import: {type(e).__name__}: {e}") from e
+    if not callable(obj):
+        raise PolicyLoadError(f"policy {path!r} is a {type(obj).__name__}, not a factory")
+    return obj
+
+
+def resolve_policy(name: str) -> tuple[Callable[..., Policy], str]:
+    """The factory behind ``name`` and where it comes from: a built-in name, an installed
+    package's entry point (group ``crossformer_bench.policies``), or ``package.module:Factory``."""
+    if name in POLICIES:
+        return POLICIES[name], "built in"
+    if ":" in name:
+        return _import_factory(name), "module path"
+    eps = _entry_points()
+    if name in eps:
+        ep = eps[name]
+        try:
+            factory = ep.load()
+        except Exception as e:
+            raise PolicyLoadError(
+                f"policy {name!r} (entry point {ep.value} of {ep.dist.name if ep.dist else '?'}) "
+                f"did not import: {type(e).__name__}: {e}"
+            ) from e
+        return factory, f"entry point of {ep.dist.name if ep.dist else ep.value}"
+    valid = [*POLICIES, *eps]
+    raise PolicyLoadError(
+        f"unknown policy {name!r}; valid policies: {', '.join(valid)}, or a plugin "
+        "'package.module:Factory'"
+    )
+
+
+def available_policies() -> dict[str, tuple[Callable[..., Policy] | None, str]]:
+    """Every named policy, built in and registered by installed packages, with its origin (an
+    entry point that fails to import is listed with the error)."""
+    out: dict[str, tuple[Callable[..., Policy] | None, str]] = {
+        n: (f, "built in") for n, f in POLICIES.items()
+    }
+    for name in _entry_points():
+        if name in out:
+            continue
+        try:
+            out[name] = resolve_policy(name)
+        except PolicyLoadError as e:
+            out[name] = (None, str(e))
+    return out
+
+
+def make_policy(name: str, env: gym.Env, **kwargs) -> Policy:
+    """Build the policy ``name`` (see ``resolve_policy``) for ``env``; anything that is not a
+    ``Policy`` is refused, naming the factory."""
+    factory, _ = resolve_policy(name)
+    policy = factory(env, **kwargs)
+    if not isinstance(policy, Policy):
+        raise PolicyLoadError(
+            f"policy {name!r} built a {type(policy).__name__}, not a crossformer_bench Policy "
+            "(subclass crossformer_bench.policies.Policy: reset(task, seed), act(obs))"
+        )
+    return policy
 
 
 def get_learned(name: str) -> LearnedPolicy:
@@ -72,11 +150,15 @@ def get_learned(name: str) -> LearnedPolicy:
 
 
 __all__ = [
+    "ENTRY_POINT_GROUP",
     "LEARNED",
     "POLICIES",
+    "PolicyLoadError",
     "ChunkExecutor",
     "LearnedPolicy",
     "Policy",
+    "available_policies",
     "get_learned",
     "make_policy",
+    "resolve_policy",
 ]
