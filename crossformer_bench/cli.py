@@ -37,7 +37,9 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
 )
-leaderboard_app = typer.Typer(help="Check leaderboard submission CSVs.", no_args_is_help=True)
+leaderboard_app = typer.Typer(
+    help="Check leaderboard submissions, add them to the board, show it.", no_args_is_help=True
+)
 app.add_typer(leaderboard_app, name="leaderboard")
 # Piped output (CI logs, files) gets a wide console so tables keep whole ids and words.
 console = Console(width=None if sys.stdout.isatty() else 160)
@@ -654,3 +656,36 @@ def validate_cmd(
             console.print(f"ok: {path} ({len(rows)} rows)")
     if failed:
         raise typer.Exit(1)
+
+
+@leaderboard_app.command("add")
+def leaderboard_add_cmd(
+    file: Annotated[Path, typer.Argument(help="A submission CSV (evaluate's submission.csv).")],
+    board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
+) -> None:
+    """Validate a submission and add its rows to the board (refused files leave it unchanged)."""
+    try:
+        n = leaderboard.add(file, board, ENVS)
+    except leaderboard.SubmissionError as e:
+        err_console.print(f"[red]refused:[/] {e}", highlight=False, soft_wrap=True)
+        raise typer.Exit(1) from None
+    console.print(f"added {n} rows from {file} to {board / leaderboard.BOARD_FILE}")
+
+
+@leaderboard_app.command("show")
+def leaderboard_show_cmd(
+    board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
+    format: Annotated[str, typer.Option("--format", help="md or csv.")] = "md",
+) -> None:
+    """The board sorted by overall average, with the per-embodiment averages the paper reports."""
+    if format not in ("md", "csv"):
+        raise typer.BadParameter(f"format must be md or csv, got {format!r}", param_hint="--format")
+    try:
+        rows = leaderboard.read_board(board, ENVS)
+    except leaderboard.SubmissionError as e:
+        err_console.print(f"[red]the board is broken:[/] {e}", highlight=False)
+        raise typer.Exit(1) from None
+    if not rows:
+        console.print(f"{board / leaderboard.BOARD_FILE}: no submissions yet")
+        return
+    print(leaderboard.render_board(rows, format, ENVS), end="")

@@ -229,3 +229,164 @@ def _check_row(
             f"need {lo} <= ci_low <= score <= ci_high <= {hi}, got {ci[0]}, {score}, {ci[1]}"
         )
     return row, problems
+
+
+# ----- the board -----------------------------------------------------------------------------
+BOARD = Path(__file__).resolve().parents[1] / "leaderboard"
+BOARD_FILE = "board.csv"
+MAX_BYTES = 1_000_000  # a submission file larger than this is refused unread
+MAX_ROWS = 5_000
+# A cell a spreadsheet would run as a formula (OWASP CSV injection), unless it is a plain number.
+FORMULA_START = ("=", "+", "-", "@")
+
+
+def _screen(data: bytes, source: str) -> str:
+    """The file's text, or ``SubmissionError`` for a file no parser should be handed: too big,
+    not UTF-8, control characters, or cells that a spreadsheet would run as formulas."""
+    if len(data) > MAX_BYTES:
+        raise SubmissionError(f"{source}: {len(data)} bytes, more than the {MAX_BYTES} allowed")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise SubmissionError(
+            f"{source}:{line}: not UTF-8 ({e.reason} at byte {e.start})"
+        ) from None
+    if text.startswith("\ufeff"):
+        raise SubmissionError(f"{source}:1: starts with a byte-order mark; save as plain UTF-8")
+    errors = []
+    lines = text.split("\n")
+    for n, line in enumerate(lines, start=1):
+        line = line.removesuffix("\r")  # CRLF line ends are fine; a CR elsewhere is not
+        bad = sorted({c for c in line if ord(c) < 32 or 127 <= ord(c) < 160})
+        if bad:
+            shown = ", ".join(f"U+{ord(c):04X}" for c in bad)
+            errors.append(f"{source}:{n}: control character(s) {shown}")
+            continue
+        for cell in next(csv.reader([line]), []):
+            cell = cell.strip()
+            if cell.startswith(FORMULA_START) and not _plain_number(cell):
+                errors.append(
+                    f"{source}:{n}: cell {cell[:40]!r} starts with {cell[0]!r}, as a spreadsheet "
+                    "formula would"
+                )
+    if len(lines) - 1 > MAX_ROWS + 1:
+        errors.append(f"{source}: more than {MAX_ROWS} rows")
+    if errors:
+        raise SubmissionError("\n".join(errors))
+    return text
+
+
+def _plain_number(cell: str) -> bool:
+    try:
+        return math.isfinite(float(cell))
+    except ValueError:
+        return False
+
+
+def read_board(board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) -> list[dict]:
+    """The board's rows (typed); an empty board has none."""
+    path = Path(board) / BOARD_FILE
+    if not path.exists():
+        return []
+    text = _screen(path.read_bytes(), str(path))
+    if not text.strip() or text.strip() == ",".join(COLUMNS):
+        return []
+    return parse(text, str(path), envs)
+
+
+def add(path: str | Path, board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) -> int:
+    """Validate submission file ``path`` and append its rows to the board; returns the count.
+
+    Refused (``SubmissionError`` naming the line) when the file is hostile or malformed (see
+    ``_screen`` and ``parse``), or when a row repeats a (policy, env, protocol) already on the
+    board or reuses a submission name. The board is written through a temp file and a rename, so
+    it is never half written, and left byte-identical on any refusal."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise SubmissionError(f"{path}: cannot read: {e}") from None
+    rows = parse(_screen(data, str(path)), str(path), envs)
+    existing = read_board(board, envs)
+    taken = {(r["policy"], r["env_id"], r["protocol"]): r["submission"] for r in existing}
+    names = {r["submission"] for r in existing}
+    reader = csv.DictReader(io.StringIO(data.decode("utf-8")))
+    errors, seen = [], {}
+    for row, _raw in zip(rows, reader, strict=True):
+        line = reader.line_num
+        key = (row["policy"], row["env_id"], row["protocol"])
+        if key in taken:
+            errors.append(
+                f"{path}:{line}: the board already has policy {key[0]!r} on {key[1]} under "
+                f"protocol {key[2]!r} (submission {taken[key]!r})"
+            )
+        elif key in seen:
+            errors.append(f"{path}:{line}: repeats policy, env and protocol of line {seen[key]}")
+        if row["submission"] in names:
+            errors.append(f"{path}:{line}: submission name {row['submission']!r} is taken")
+        seen.setdefault(key, line)
+    if len(existing) + len(rows) > 50 * MAX_ROWS:
+        errors.append(f"{path}: the board would pass {50 * MAX_ROWS} rows")
+    if errors:
+        raise SubmissionError("\n".join(errors))
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
+    writer.writeheader()
+    for r in [*existing, *rows]:
+        writer.writerow({c: "" if r[c] is None else str(r[c]) for c in COLUMNS})
+    target = Path(board) / BOARD_FILE
+    Path(board).mkdir(parents=True, exist_ok=True)
+    atomic_write(target, buf.getvalue())
+    return len(rows)
+
+
+def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[dict[str, Any]]:
+    """One entry per submission: its per-embodiment averages (pooled over trials) and the overall
+    average (the mean of the embodiment scores, as the paper reports), best first."""
+    from crossformer_bench.evaluation.results import embodiment_averages, overall_average
+
+    by_sub: dict[str, list[dict]] = {}
+    for r in rows:
+        by_sub.setdefault(r["submission"], []).append(r)
+    out = []
+    for name, sub in by_sub.items():
+        results = [
+            TaskResult(envs[r["env_id"]], r["trials"], r["score"], None, 0, 0, 0) for r in sub
+        ]
+        overall = overall_average(results)
+        out.append(
+            {
+                "submission": name,
+                "policy": sub[0]["policy"],
+                "protocol": sub[0]["protocol"],
+                "tasks": len(sub),
+                "overall": overall.score if overall else float("nan"),
+                "embodiments": {e: a.score for e, a in embodiment_averages(results).items()},
+            }
+        )
+    return sorted(out, key=lambda s: -s["overall"] if math.isfinite(s["overall"]) else math.inf)
+
+
+def render_board(rows: Sequence[dict], fmt: str = "md", envs: Mapping[str, EnvSpec] = ENVS) -> str:
+    """The standings as a markdown table or CSV (embodiment columns in the spec's order)."""
+    if fmt not in ("md", "csv"):
+        raise ValueError(f"format must be 'md' or 'csv', got {fmt!r}")
+    table = standings(rows, envs)
+    embodiments = list(dict.fromkeys(s.embodiment for s in envs.values()))
+    present = [e for e in embodiments if any(e in s["embodiments"] for s in table)]
+    head = ["rank", "submission", "policy", "protocol", "tasks", "average", *present]
+    body = [
+        [str(i), s["submission"], s["policy"], s["protocol"], str(s["tasks"]),
+         f"{s['overall']:.3f}", *(f"{s['embodiments'][e]:.3f}" if e in s["embodiments"] else ""
+                                  for e in present)]
+        for i, s in enumerate(table, start=1)
+    ]  # fmt: skip
+    if fmt == "csv":
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerows([head, *body])
+        return buf.getvalue()
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    lines += ["| " + " | ".join(r) + " |" for r in body]
+    return "\n".join(lines) + "\n"

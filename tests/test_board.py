@@ -1,0 +1,128 @@
+"""The leaderboard: add refuses hostile or malformed files by line and never leaves the board
+changed; show ranks submissions by overall average with the paper's per-embodiment averages."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from crossformer_bench import leaderboard
+from crossformer_bench.leaderboard import COLUMNS, SubmissionError, add, read_board, render_board
+
+SPOON = "CrossFormer/WidowX-SpoonOnCloth-v0"
+CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
+UNCAP = "CrossFormer/ALOHA-Uncap-v0"
+HEADER = ",".join(COLUMNS)
+
+
+def _row(sub="a", policy="scripted", env=SPOON, score="0.75", trials="12", **kw):
+    cells = dict(
+        submission=sub, policy=policy, checkpoint="", env_id=env, protocol="paper",
+        metric="success", trials=trials, score=score, ci_low="", ci_high="", image_size="128",
+        benchmark_version="0.1.0", date="2026-12-16",
+    ) | kw  # fmt: skip
+    return ",".join(cells[c] for c in COLUMNS)
+
+
+def _file(tmp_path, *rows, name="sub.csv", raw: bytes | None = None) -> Path:
+    path = tmp_path / name
+    path.write_bytes(raw if raw is not None else ("\n".join([HEADER, *rows]) + "\n").encode())
+    return path
+
+
+@pytest.fixture
+def board(tmp_path):
+    root = tmp_path / "board"
+    add(_file(tmp_path, _row("a"), _row("a", env=CARROT, score="0.5"), name="first.csv"), root)
+    return root
+
+
+def _snapshot(root: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(root.iterdir())}
+
+
+def test_add_appends_and_show_ranks_by_overall_average(tmp_path, board):
+    add(_file(tmp_path, _row("b", "random", score="0"), _row("b", "random", env=UNCAP,
+        score="0.1", trials="10")), board)  # fmt: skip
+    rows = read_board(board)
+    assert [r["submission"] for r in rows] == ["a", "a", "b", "b"]
+    md = render_board(rows)
+    lines = md.splitlines()
+    assert lines[0].startswith("| rank | submission | policy | protocol | tasks | average |")
+    assert "WidowX" in lines[0] and "ALOHA" in lines[0]
+    assert lines[2].startswith("| 1 | a | scripted | paper | 2 | 0.625 |")
+    # b: WidowX 0 and ALOHA 0.1, the mean of the embodiment scores
+    assert lines[3].startswith("| 2 | b | random | paper | 2 | 0.050 | 0.000 |")
+    csv_text = render_board(rows, "csv")
+    assert csv_text.splitlines()[1].startswith("1,a,scripted,paper,2,0.625")
+
+
+HOSTILE = {
+    "unknown env id": ([_row("x", env="CrossFormer/Nope-v0")], ":2: unknown env_id"),
+    "score of 1.5": ([_row("x", score="1.5")], ":2: score must be in [0.0, 1.0]"),
+    "duplicate of the board": ([_row("x")], ":2: the board already has policy 'scripted'"),
+    "submission name taken": ([_row("a", policy="other")], ":2: submission name 'a' is taken"),
+    "formula cell": ([_row("x", policy="=HYPERLINK(1)")], ":2: cell '=HYPERLINK(1)' starts with"),
+    "plus formula": ([_row("x", checkpoint="+cmd")], ":2: cell '+cmd' starts with '+'"),
+    "minus formula": ([_row("x", checkpoint="-2+3")], ":2: cell '-2+3' starts with '-'"),
+    "at formula": ([_row("x", policy="@SUM(A1)")], ":2: cell '@SUM(A1)' starts with '@'"),
+    "control character": ([_row("x", policy="ev\x07il")], ":2: control character(s) U+0007"),
+    "wrong columns": (["a,b,c"], ":2: row has a different number of fields"),
+    "repeat within the file": ([_row("x", policy="p"), _row("y", policy="p")], ":3: repeats"),
+}
+
+
+@pytest.mark.parametrize("case", list(HOSTILE))
+def test_hostile_or_bad_files_are_refused_by_line_and_the_board_is_untouched(tmp_path, board, case):
+    rows, problem = HOSTILE[case]
+    before = _snapshot(board)
+    with pytest.raises(SubmissionError, match=re.escape(problem)):
+        add(_file(tmp_path, *rows), board)
+    assert _snapshot(board) == before
+
+
+def test_wrong_encoding_huge_files_and_bad_headers_are_refused(tmp_path, board):
+    before = _snapshot(board)
+    latin = (HEADER + "\n" + _row("x", policy="caf\xe9") + "\n").encode("latin-1")
+    with pytest.raises(SubmissionError, match=":2: not UTF-8"):
+        add(_file(tmp_path, raw=latin), board)
+    with pytest.raises(SubmissionError, match="byte-order mark"):
+        add(_file(tmp_path, raw=b"\xef\xbb\xbf" + (HEADER + "\n" + _row("x")).encode()), board)
+    huge = _file(tmp_path, raw=b"x" * (leaderboard.MAX_BYTES + 1))
+    with pytest.raises(SubmissionError, match="more than the 1000000 allowed"):
+        add(huge, board)
+    with pytest.raises(SubmissionError, match=":1: missing column"):
+        add(_file(tmp_path, raw=b"submission,policy\nx,y\n"), board)
+    assert _snapshot(board) == before
+
+
+def test_negative_numbers_are_numbers_not_formulas(tmp_path, board):
+    go1 = "CrossFormer/Go1-Walk-v0"
+    row = _row("g", env=go1, metric="normalized_reward", score="-0.25", trials="3")
+    from crossformer_bench import spec
+
+    row = row.replace(",3,", f",{spec.ENVS[go1].paper_trials},")
+    assert add(_file(tmp_path, row), board) == 1
+
+
+def test_cli_add_and_show(tmp_path, board):
+    cli = str(Path(sys.executable).with_name("crossformer-bench"))
+    bad = _file(tmp_path, _row("x", score="1.5"))
+    before = _snapshot(board)
+    done = subprocess.run(
+        [cli, "leaderboard", "add", str(bad), "--board", str(board)], capture_output=True,
+        text=True, timeout=120,
+    )  # fmt: skip
+    assert done.returncode == 1 and "sub.csv:2: score must be" in done.stderr
+    assert _snapshot(board) == before
+    shown = subprocess.run(
+        [cli, "leaderboard", "show", "--board", str(board), "--format", "csv"],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert shown.returncode == 0 and shown.stdout.startswith("rank,submission,policy")
+
+
+def test_the_shipped_board_reads():
+    assert read_board() == [] or all(r["env_id"] for r in read_board())
