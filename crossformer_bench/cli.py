@@ -605,18 +605,14 @@ def _print_coverage(name: str, manifest: dict) -> None:
     console.print(table)
     if manifest["head"] != "nav":
         return
-    leaked = sorted(
-        {v for env_id, per in variants.items() for v in per} & evaluation_locations()
-    ) or (
-        ["(this dataset was made on the evaluation maps)"]
-        if manifest.get("records_evaluation_locations")
-        else []
-    )
-    n_layouts = sum(len(per) for per in variants.values())
+    recorded = {v for per in variants.values() for v in per}
+    leaked = sorted(recorded & evaluation_locations())
+    if manifest.get("records_evaluation_locations"):
+        leaked.append("(this dataset was made on the evaluation maps)")
     if leaked:
         console.print(f"[red]{name} records evaluation locations:[/] {', '.join(leaked)}")
     else:
-        console.print(f"{name}: {n_layouts} training layouts, no evaluation location.")
+        console.print(f"{name}: {len(recorded)} training layouts, no evaluation location.")
 
 
 @app.command("view")

@@ -102,7 +102,8 @@ def validate(path: str | Path, envs: Mapping[str, EnvSpec] = ENVS) -> list[dict[
 
 
 def parse(text: str, source: str, envs: Mapping[str, EnvSpec] = ENVS) -> list[dict[str, Any]]:
-    """Parse and check submission CSV ``text``; ``source`` names it in error messages."""
+    """Parse and check submission CSV ``text``; ``source`` names it in error messages. Each
+    row also carries its ``line`` in the file."""
     reader = csv.DictReader(io.StringIO(text))
     header = reader.fieldnames
     if not header:
@@ -149,6 +150,7 @@ def parse(text: str, source: str, envs: Mapping[str, EnvSpec] = ENVS) -> list[di
                 )
         else:
             run_of[row["submission"]] = (line, row)
+        row["line"] = line
         rows.append(row)
     if errors:
         raise SubmissionError("\n".join(errors))
@@ -270,7 +272,7 @@ def _screen(data: bytes, source: str) -> str:
                     f"{source}:{n}: cell {cell[:40]!r} starts with {cell[0]!r}, as a spreadsheet "
                     "formula would"
                 )
-    if len(lines) - 1 > MAX_ROWS + 1:
+    if sum(1 for line in lines[1:] if line.strip()) > MAX_ROWS:
         errors.append(f"{source}: more than {MAX_ROWS} rows")
     if errors:
         raise SubmissionError("\n".join(errors))
@@ -311,10 +313,9 @@ def add(path: str | Path, board: str | Path = BOARD, envs: Mapping[str, EnvSpec]
     existing = read_board(board, envs)
     taken = {(r["policy"], r["env_id"], r["protocol"]): r["submission"] for r in existing}
     names = {r["submission"] for r in existing}
-    reader = csv.DictReader(io.StringIO(data.decode("utf-8")))
     errors, seen = [], {}
-    for row, _raw in zip(rows, reader, strict=True):
-        line = reader.line_num
+    for row in rows:
+        line = row["line"]
         key = (row["policy"], row["env_id"], row["protocol"])
         if key in taken:
             errors.append(
@@ -354,18 +355,17 @@ def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[
         results = [
             TaskResult(envs[r["env_id"]], r["trials"], r["score"], None, 0, 0, 0) for r in sub
         ]
-        overall = overall_average(results)
         out.append(
             {
                 "submission": name,
                 "policy": sub[0]["policy"],
                 "protocol": sub[0]["protocol"],
                 "tasks": len(sub),
-                "overall": overall.score if overall else float("nan"),
+                "overall": overall_average(results).score,
                 "embodiments": {e: a.score for e, a in embodiment_averages(results).items()},
             }
         )
-    return sorted(out, key=lambda s: -s["overall"] if math.isfinite(s["overall"]) else math.inf)
+    return sorted(out, key=lambda s: -s["overall"])
 
 
 def render_board(rows: Sequence[dict], fmt: str = "md", envs: Mapping[str, EnvSpec] = ENVS) -> str:

@@ -85,6 +85,18 @@ def _import_factory(path: str) -> Callable[..., Policy]:
     return obj
 
 
+def _load_entry_point(ep: Any) -> tuple[Callable[..., Policy], str]:
+    dist = ep.dist.name if ep.dist else "?"
+    try:
+        factory = ep.load()
+    except Exception as e:
+        raise PolicyLoadError(
+            f"policy {ep.name!r} (entry point {ep.value} of {dist}) did not import: "
+            f"{type(e).__name__}: {e}"
+        ) from e
+    return factory, f"entry point of {dist}"
+
+
 def resolve_policy(name: str) -> tuple[Callable[..., Policy], str]:
     """The factory behind ``name`` and where it comes from: a built-in name, an installed
     package's entry point (group ``crossformer_bench.policies``), or ``package.module:Factory``."""
@@ -94,15 +106,7 @@ def resolve_policy(name: str) -> tuple[Callable[..., Policy], str]:
         return _import_factory(name), "module path"
     eps = _entry_points()
     if name in eps:
-        ep = eps[name]
-        try:
-            factory = ep.load()
-        except Exception as e:
-            raise PolicyLoadError(
-                f"policy {name!r} (entry point {ep.value} of {ep.dist.name if ep.dist else '?'}) "
-                f"did not import: {type(e).__name__}: {e}"
-            ) from e
-        return factory, f"entry point of {ep.dist.name if ep.dist else ep.value}"
+        return _load_entry_point(eps[name])
     valid = [*POLICIES, *eps]
     raise PolicyLoadError(
         f"unknown policy {name!r}; valid policies: {', '.join(valid)}, or a plugin "
@@ -116,11 +120,11 @@ def available_policies() -> dict[str, tuple[Callable[..., Policy] | None, str]]:
     out: dict[str, tuple[Callable[..., Policy] | None, str]] = {
         n: (f, "built in") for n, f in POLICIES.items()
     }
-    for name in _entry_points():
+    for name, ep in _entry_points().items():
         if name in out:
             continue
         try:
-            out[name] = resolve_policy(name)
+            out[name] = _load_entry_point(ep)
         except PolicyLoadError as e:
             out[name] = (None, str(e))
     return out

@@ -23,18 +23,28 @@ MEAN_SEED_BASE = 21_000_000  # the demos the mean action is taken over
 MEAN_EPISODES = 4
 DEMO_IMAGE_SIZE = 16  # the private env's cameras: experts read sim state, not pixels
 
-_PRIVATE: dict[str, gym.Env] = {}
-_MEANS: dict[str, np.ndarray] = {}
+# Private env copies and mean actions, by env id and the arguments it was made with.
+_PRIVATE: dict[tuple[str, str], gym.Env] = {}
+_MEANS: dict[tuple[str, str], np.ndarray] = {}
+
+
+def _env_args(env: gym.Env) -> dict[str, Any]:
+    """What ``env`` was made with, less what only changes its pixels."""
+    kwargs = dict(env.spec.kwargs) if env.spec is not None else {}
+    for k in ("image_size", "render_mode", "render_size"):
+        kwargs.pop(k, None)
+    return kwargs
+
+
+def _key(env: gym.Env) -> tuple[str, str]:
+    return env.unwrapped.task_spec.id, repr(sorted(_env_args(env).items()))
 
 
 def _private_env(env: gym.Env) -> gym.Env:
-    env_id = env.unwrapped.task_spec.id
-    if env_id not in _PRIVATE:
-        kwargs = dict(env.spec.kwargs) if env.spec is not None else {}
-        kwargs["image_size"] = DEMO_IMAGE_SIZE
-        kwargs.pop("render_mode", None)
-        _PRIVATE[env_id] = gym.make(env_id, **kwargs)
-    return _PRIVATE[env_id]
+    key = _key(env)
+    if key not in _PRIVATE:
+        _PRIVATE[key] = gym.make(key[0], image_size=DEMO_IMAGE_SIZE, **_env_args(env))
+    return _PRIVATE[key]
 
 
 def expert_demo(env: gym.Env, seed: int, variant: str | None = None) -> np.ndarray:
@@ -87,15 +97,15 @@ class MeanActionPolicy(Policy):
     def __init__(self, env: gym.Env):
         super().__init__(env)
         u = env.unwrapped
-        env_id = u.task_spec.id
-        if env_id not in _MEANS:
+        key = _key(env)
+        if key not in _MEANS:
             if u.task_spec.head == "nav":
                 ahead = u.expert_speed / u.task_spec.control_hz
-                _MEANS[env_id] = np.array([ahead, 0.0], dtype=np.float32)
+                _MEANS[key] = np.array([ahead, 0.0], dtype=np.float32)
             else:
                 demos = [expert_demo(env, MEAN_SEED_BASE + k) for k in range(MEAN_EPISODES)]
-                _MEANS[env_id] = np.concatenate(demos).mean(axis=0).astype(np.float32)
-        self.action = _MEANS[env_id]
+                _MEANS[key] = np.concatenate(demos).mean(axis=0).astype(np.float32)
+        self.action = _MEANS[key]
 
     def reset(self, task: dict[str, Any], seed: int | None = None) -> None:
         """Nothing to reset: the action never changes."""

@@ -155,6 +155,11 @@ def test_training_layouts_cover_every_skill_and_never_an_evaluation_location(env
             assert not same_place(np.asarray(loc.route, dtype=float), route), (loc.name, name)
 
 
+def test_every_nav_envs_own_locations_are_in_the_evaluation_table():
+    # the generator's rejection and data info read EVALUATION_LOCATIONS; the envs must agree
+    assert {name for name, _ in _eval_routes()} == evaluation_locations()
+
+
 def test_the_same_place_check_finds_an_evaluation_location():
     name, route = _eval_routes()[0]
     assert same_place(route + 0.1, route)

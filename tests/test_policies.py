@@ -115,7 +115,7 @@ def test_replay_keeps_the_episode_variant_and_mean_action_drives_straight_on_nav
     replay = make_policy("replay", env)
     env.reset(seed=1)
     replay.reset({}, seed=1)
-    demo_env = blind._PRIVATE["CrossFormer/LoCoBot-Cornering-v0"]
+    demo_env = blind._private_env(env)
     assert demo_env.unwrapped.location == env.unwrapped.location == 1
     mean = make_policy("mean-action", env).act({})
     u = env.unwrapped

@@ -15,7 +15,6 @@ layouts, never on the locations the evaluation scores.
 
 from __future__ import annotations
 
-import importlib
 import json
 import zlib
 from collections import Counter
@@ -49,6 +48,7 @@ from crossformer_bench.data.format import (
     write_manifest,
     write_shard,
 )
+from crossformer_bench.envs.nav.layouts import EVALUATION_LOCATIONS
 from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.parallel import run_in_processes
 from crossformer_bench.policies import ChunkExecutor
@@ -98,17 +98,7 @@ def env_kwargs(env_id: str, dataset: DatasetSpec, config: GenerateConfig) -> dic
 def evaluation_locations() -> set[str]:
     """The names of every navigation env's own locations (the ones evaluation visits); no
     dataset records them."""
-    from crossformer_bench.spec import ENVS
-
-    out = set()
-    for env_spec in ENVS.values():
-        if env_spec.registered and EMBODIMENTS[env_spec.embodiment].head == "nav":
-            cls = gym.spec(env_spec.id).entry_point
-            if isinstance(cls, str):
-                module, _, attr = cls.partition(":")
-                cls = getattr(importlib.import_module(module), attr)
-            out |= {loc.name for loc in cls.locations}
-    return out
+    return {loc.name for loc in EVALUATION_LOCATIONS}
 
 
 def episode_plan(
@@ -118,16 +108,16 @@ def episode_plan(
     an env takes its variant ``order[j % m]`` of a permutation seeded by dataset and env, so every
     variant is recorded within one episode of the others (None where the env has none)."""
     n = len(dataset.env_ids)
+    orders = {}
+    for env_id in dataset.env_ids:
+        names = list(variants.get(env_id, ()))
+        rng = np.random.default_rng(zlib.crc32(f"{dataset.name}/{env_id}".encode()))
+        orders[env_id] = [names[k] for k in rng.permutation(len(names))]
     out = []
     for i in episodes:
         env_id = dataset.env_ids[i % n]
-        names = list(variants.get(env_id, ()))
-        if not names:
-            out.append((i, env_id, None))
-            continue
-        rng = np.random.default_rng(zlib.crc32(f"{dataset.name}/{env_id}".encode()))
-        order = rng.permutation(len(names))
-        out.append((i, env_id, names[order[(i // n) % len(names)]]))
+        order = orders[env_id]
+        out.append((i, env_id, order[(i // n) % len(order)] if order else None))
     return out
 
 
@@ -251,9 +241,7 @@ def _new_manifest(ds: DatasetSpec, config: GenerateConfig) -> dict[str, Any]:
         "control_hz": ds.control_hz,
         "paper_dataset": ds.paper_dataset,
         "env_ids": list(ds.env_ids),
-        "env_kwargs": {
-            i: env_kwargs(i, ds, config) for i in ds.env_ids if env_kwargs(i, ds, config)
-        },
+        "env_kwargs": {i: kw for i in ds.env_ids if (kw := env_kwargs(i, ds, config))},
         "records_evaluation_locations": ds.head == "nav" and config.nav_layouts == "evaluation",
         "generator": {"version": __version__, "args": asdict(config)},
         "shards": [],
