@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from crossformer_bench import spec
-from crossformer_bench.envs.nav.arena import offset_polyline
+from crossformer_bench.envs.base import angle_wrap
+from crossformer_bench.envs.nav.arena import location_origin, offset_polyline
 from crossformer_bench.envs.nav.nav_env import ROBOT, arc_command
+from crossformer_bench.envs.nav.procedural import along, clearance
 from crossformer_bench.envs.nav.topomap import (
     GroundTruthLocalizer,
     TopologicalMap,
@@ -133,7 +135,7 @@ def test_goal_image_is_the_subgoal_node_and_moves_on_with_the_expert(nav_env):
     policy = make_policy("scripted", nav_env)
     policy.reset(info["task"], seed=0)
     subgoals = [info["subgoal_node"]]
-    for _ in range(40):
+    for _ in range(60):  # 15 s, turning toward the route first
         obs, _, _, _, info = nav_env.step(policy.act(obs)[0])
         np.testing.assert_array_equal(obs["goal_image_nav"], m.images[info["subgoal_node"]])
         assert info["subgoal_node"] == m.subgoal(info["closest_node"])
@@ -153,6 +155,81 @@ def test_rewards_add_up_to_the_score(nav_env):
     assert total == pytest.approx(info["score"])
     em = info["episode_metrics"]
     assert em["subgoals_reached"] == em["path_nodes"] == info["path_nodes"]
+
+
+def _start_layouts():
+    for env_id in NAV:
+        yield env_id, "evaluation"
+        if not spec.EMBODIMENTS[spec.ENVS[env_id].embodiment].zero_shot:
+            yield env_id, "training"
+
+
+@pytest.mark.parametrize(("env_id", "layouts"), list(_start_layouts()))
+def test_starts_lie_clear_along_the_routes_first_part_within_the_documented_ranges(env_id, layouts):
+    env = gym.make(env_id, image_size=16, layouts=layouts)
+    u = env.unwrapped
+    rng = np.random.default_rng(0)
+    offsets = []
+    for k, loc in enumerate(u.locations):
+        u.location = k
+        route = np.asarray(loc.route, dtype=float)
+        length = np.linalg.norm(np.diff(route, axis=0), axis=1).sum()
+        points, normals = along(route, np.linspace(0, u.start_share * length, 400))
+        for _ in range(8):
+            x, y, yaw = u._draw_start(rng)
+            xy = np.array([x, y]) - location_origin(k)
+            assert clearance(loc, xy) >= u.start_clearance, (loc.name, xy)
+            gaps = np.linalg.norm(points - xy, axis=1)
+            assert gaps.min() <= u.start_lateral + 0.01, (loc.name, xy)
+            n = normals[np.argmin(gaps)]
+            offsets.append(angle_wrap(yaw - math.atan2(-n[0], n[1])))
+    assert max(abs(a) for a in offsets) <= u.start_heading + 1e-9
+    env.close()
+
+
+def test_locobot_and_tello_start_anywhere_in_the_first_part_facing_any_way():
+    for env_id in ("CrossFormer/LoCoBot-Cornering-v0", "CrossFormer/Tello-Cornering-v0"):
+        env = gym.make(env_id, image_size=16)
+        u = env.unwrapped
+        assert (u.start_share, u.start_lateral, u.start_heading) == (0.35, 0.5, math.pi)
+        route = np.asarray(u.locations[0].route, dtype=float)
+        u.location, rng = 0, np.random.default_rng(1)
+        poses = np.array([u._draw_start(rng) for _ in range(200)])
+        ahead = poses[:, 0] - location_origin(0)[0] - route[0, 0]  # the first leg runs along +x
+        assert ahead.min() < 1.0 and ahead.max() > 6.0
+        assert np.abs(poses[:, 1]).max() > 0.3
+        assert (np.cos(poses[:, 2]) < -0.5).mean() > 0.2  # many start facing back down the route
+        env.close()
+
+
+def test_seeds_draw_different_starts_and_a_seed_repeats_its_start(nav_env):
+    n = len(nav_env.unwrapped.locations)
+    starts = [nav_env.reset(seed=s)[1]["pose"] for s in (0, n, 2 * n)]  # one location
+    assert np.linalg.norm(starts[0] - starts[1]) > 1e-3
+    assert np.linalg.norm(starts[1] - starts[2]) > 1e-3
+    _, info = nav_env.reset(seed=n)
+    np.testing.assert_array_equal(info["pose"], starts[1])
+    m = nav_env.unwrapped.topomap()
+    assert info["closest_node"] == GroundTruthLocalizer().localize(None, info["pose"], m, None)
+
+
+def test_the_expert_turns_round_from_a_start_facing_back_down_the_route():
+    env = gym.make("CrossFormer/LoCoBot-Cornering-v0", image_size=16)
+    u = env.unwrapped
+    for seed in range(0, 40, 2):  # location 0, whose first leg runs along +x
+        obs, info = env.reset(seed=seed)
+        if math.cos(info["pose"][2]) < -0.9:
+            break
+    else:
+        pytest.fail("no start faces back down the route")
+    expert = u.make_expert()
+    expert.reset(seed=seed)
+    done = False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(expert.act(obs))
+        done = terminated or truncated
+    assert info["is_success"]
+    env.close()
 
 
 class _StuckLocalizer:

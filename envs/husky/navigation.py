@@ -60,8 +60,8 @@ class HuskyNavigationEnv(NavEnv):
     score).
 
     ## Starting State
-    At the map's start, up to 0.15 m and 0.25 rad off, at rest; seed ``s`` uses location
-    ``s % 2``.
+    At the map's start, up to 0.15 m to either side of the route and 0.25 rad off its
+    direction, at rest; seed ``s`` uses location ``s % 2``.
 
     ## Episode End
     Terminates on success (the goal node reached); truncates at the time limit (220 steps, 55 s)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -23,12 +24,19 @@ class LoCoBotNavEnv(NavEnv):
     the floor, tilted 15 degrees down, 75 degrees vertical field of view. Waypoints are bounded
     by +-0.125 m (full speed for one 4 Hz step).
 
+    ## Starting State
+    At rest at a seeded place of the route's first 35 % (by length), up to 0.5 m to either side
+    of it and at least 0.3 m from the walls and obstacles, facing any way (uniform over the full
+    turn): the policy has to find the route from what it sees, as driving straight ahead or
+    replaying another episode's actions does not.
+
     ## Episode End
     Terminates on success (the goal node reached); truncates at the time limit (400 steps, 100 s)
     or on divergence.
     """
 
     robot_xml = XML_DIR / "locobot.xml"
+    start_share, start_lateral, start_heading = 0.35, 0.5, math.pi
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

@@ -26,8 +26,11 @@ class PathFollowingExpert(PhaseExpert):
     ``expert_speed``, slowing while it turns; progress only moves forward (a search window), so a
     path that doubles back past a wall is followed in order.
 
-    ``path`` defaults to the positions of the current topological map's nodes (the known map).
-    ``noise`` adds Gaussian noise of ``noise`` times the step length to each waypoint.
+    Progress starts at the path's point nearest the robot (starts lie along the route's first
+    part), and a look-ahead point behind the robot (a start facing away from the route) is turned
+    toward on the spot. ``path`` defaults to the positions of the current topological map's nodes
+    (the known map). ``noise`` adds Gaussian noise of ``noise`` times the step length to each
+    waypoint.
     """
 
     PHASES = ("follow",)
@@ -50,10 +53,10 @@ class PathFollowingExpert(PhaseExpert):
     def lookahead(self) -> tuple[np.ndarray, float]:
         """Advance the progress along the path and return the look-ahead point in the robot's
         frame (x ahead, y left) and its distance."""
+        x, y, yaw = self.env.robot_pose()
         if self.points is None:
             self.points = self._path()
-            self.index = 0
-        x, y, yaw = self.env.robot_pose()
+            self.index = int(np.argmin(np.linalg.norm(self.points - [x, y], axis=1)))
         hi = min(len(self.points), self.index + int(2.0 / DENSITY))
         window = self.points[self.index : hi]
         self.index += int(np.argmin(np.linalg.norm(window - [x, y], axis=1)))
@@ -69,7 +72,9 @@ class PathFollowingExpert(PhaseExpert):
         step = env.expert_speed / env.task_spec.control_hz
         alpha = math.atan2(local[1], local[0])
         reach = min(dist, step) * max(math.cos(alpha), 0.15)
-        waypoint = reach * np.array([math.cos(alpha), math.sin(alpha)]) if dist > 1e-6 else local
+        # A look-ahead point behind the robot: turn toward it on the spot (a waypoint to the side).
+        turn = float(np.clip(alpha, -math.pi / 2, math.pi / 2))
+        waypoint = reach * np.array([math.cos(turn), math.sin(turn)]) if dist > 1e-6 else local
         if self.noise:
             waypoint = waypoint + self.rng.normal(0.0, self.noise * env.step_length, 2)
         bound = env.step_length

@@ -22,7 +22,7 @@ from gymnasium import spaces
 from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv, quat_yaw
 from crossformer_bench.envs.nav.arena import build_arena, location_origin
 from crossformer_bench.envs.nav.layouts import Location
-from crossformer_bench.envs.nav.procedural import LayoutFamily, training_layouts
+from crossformer_bench.envs.nav.procedural import LayoutFamily, along, clearance, training_layouts
 from crossformer_bench.envs.nav.topomap import (
     GroundTruthLocalizer,
     Localizer,
@@ -34,6 +34,7 @@ from crossformer_bench.spec import GOAL_IMAGE_NAV, IMAGE_NAV
 GOAL_RADIUS = 0.4  # m: closest to the goal node and this near its pose ends the episode
 ROBOT = "robot_"  # prefix of the attached robot's names
 LAYOUT_SETS = ("evaluation", "training")
+START_TRIES = 100  # draws of a start pose before falling back to the route itself
 # Recorded maps, shared by every env instance of a process: (env id, layout set, location, image
 # size).
 _MAPS: dict[tuple[str, str, int, tuple[int, int]], TopologicalMap] = {}
@@ -90,8 +91,18 @@ class NavEnv(MujocoTaskEnv):
     score) or ``"training"``: the procedural layouts of ``training_families`` (``procedural.py``),
     the only places the data generators record. ``reset(options={"location": k})`` or
     ``{"variant": name}`` picks a location; otherwise seed ``s`` uses location
-    ``s % n_locations``, so the paper protocol's seeds 0..n-1 visit every location once. Seeds also
-    draw the start pose: up to 0.15 m and 0.25 rad from the map's start.
+    ``s % n_locations``, so the paper protocol's seeds 0..n-1 visit every location once.
+
+    ## Starting State
+    Seeds also draw the start pose, on the evaluation and the training layouts alike: a point of
+    the route's first ``start_share`` of its length (uniform in arc length), moved sideways off
+    the route by up to ``start_lateral`` (uniform), facing up to ``start_heading`` either way from
+    the route's direction there (uniform). A draw closer than ``start_clearance`` (0.3 m) to a
+    wall or an obstacle is redrawn. By default (the Husky and the racecar) that is the map's
+    start, up to 0.15 m to either side and 0.25 rad; the LoCoBot and the Tello widen it (their
+    docstrings), so that open-loop replays and driving straight ahead earn little: the policy
+    must see where on the map it stands. The start node is the closest node to the start pose,
+    and the score counts the subgoals from there.
     """
 
     locations: tuple[Location, ...] = ()
@@ -102,7 +113,12 @@ class NavEnv(MujocoTaskEnv):
     v_max = 0.5  # m/s
     w_max = 1.5  # rad/s
     expert_speed = 0.4  # m/s
-    start_jitter = (0.15, 0.25)  # m, rad
+    # The start pose's ranges (the class docstring's Starting State): share of the route, m, rad,
+    # and the clearance (m) it keeps from walls and obstacles.
+    start_share = 0.0
+    start_lateral = 0.15
+    start_heading = 0.25
+    start_clearance = 0.3
 
     def __init__(
         self,
@@ -270,10 +286,7 @@ class NavEnv(MujocoTaskEnv):
         mujoco.mj_resetData(self.model, self.data)
         self.location = int(k)
         self.variant = self.locations[self.location].name
-        x, y, yaw = topomap.poses[0]
-        r, a = rng.uniform(0, self.start_jitter[0]), rng.uniform(-np.pi, np.pi)
-        yaw += rng.uniform(-self.start_jitter[1], self.start_jitter[1])
-        self._place_robot(x + r * math.cos(a), y + r * math.sin(a), yaw)
+        self._place_robot(*self._draw_start(rng))
         mujoco.mj_forward(self.model, self.data)
         self._start_node = self._truth.localize(None, self.robot_pose(), topomap, None)
         self._closest = self._start_node
@@ -283,6 +296,27 @@ class NavEnv(MujocoTaskEnv):
         self._frame: np.ndarray | None = None
         self._subgoal = topomap.subgoal(self._start_node)
         return {GOAL_IMAGE_NAV: topomap.images[-1].copy()}  # reset adds the first subgoal
+
+    def _draw_start(self, rng: np.random.Generator) -> tuple[float, float, float]:
+        """The start pose (x, y, yaw in the world): a point of the route's first ``start_share``
+        (by length), moved up to ``start_lateral`` to either side, redrawn until it keeps
+        ``start_clearance`` from the walls and obstacles (the route's own point if no draw does),
+        facing up to ``start_heading`` off the route's direction there."""
+        loc = self.locations[self.location]
+        route = np.asarray(loc.route, dtype=float)
+        length = self._route_length(route)
+        for _ in range(START_TRIES):
+            s = rng.uniform(0.0, self.start_share * length)
+            (point,), (normal,) = along(route, np.array([s]))
+            xy = point + rng.uniform(-self.start_lateral, self.start_lateral) * normal
+            if clearance(loc, xy) >= self.start_clearance:
+                break
+        else:
+            xy = point
+        direction = math.atan2(-normal[0], normal[1])  # the route's, its left normal turned right
+        yaw = direction + rng.uniform(-self.start_heading, self.start_heading)
+        x, y = xy + location_origin(self.location)
+        return float(x), float(y), float(yaw)
 
     def _apply_action(self, action: np.ndarray) -> None:
         self._drive(*arc_command(action, 1.0 / self.task_spec.control_hz, self.v_max, self.w_max))

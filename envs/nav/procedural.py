@@ -133,7 +133,7 @@ def _footprint(ob: Obstacle) -> float:
     return math.hypot(ob.size[0], ob.size[1]) if ob.kind == "box" else ob.size[0]
 
 
-def _along(corridor: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def along(corridor: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Points at arc lengths ``s`` along ``corridor`` and the left normals of their segments."""
     seg = np.diff(corridor, axis=0)
     lengths = np.linalg.norm(seg, axis=1)
@@ -154,7 +154,7 @@ def _weaving_route(corridor: np.ndarray, placed: list, width: float) -> np.ndarr
         target = -math.copysign(0.22 * width, lateral)
         ramp = np.clip(1.0 - (np.abs(s - s_k) - 1.0) / 2.0, 0.0, 1.0)  # 1 within +-1 m, 0 past 3 m
         offset += target * ramp
-    points, normals = _along(corridor, s)
+    points, normals = along(corridor, s)
     return points + offset[:, None] * normals
 
 
@@ -169,6 +169,16 @@ def _polyline_distance(p: np.ndarray, line: np.ndarray) -> np.ndarray:
     return np.min(
         [_segment_distance(p, a, b) for a, b in zip(line[:-1], line[1:], strict=True)], axis=0
     )
+
+
+def clearance(loc: Location, point: np.ndarray) -> float:
+    """How far ``point`` (location coordinates) stays from ``loc``'s walls and obstacles: the
+    corridor's half width less its distance to the centre line (a lower bound at the corners),
+    and its distance to each obstacle's footprint."""
+    p = np.asarray([point], dtype=float)
+    wall = loc.width / 2 - _polyline_distance(p, np.asarray(loc.corridor))[0]
+    obstacles = [np.linalg.norm(p[0] - ob.pos) - _footprint(ob) for ob in loc.obstacles]
+    return float(min([wall, *obstacles]))
 
 
 def _dense(a: np.ndarray, b: np.ndarray, step: float = 0.1) -> np.ndarray:
@@ -244,7 +254,7 @@ def _draw(family: LayoutFamily, rng: np.random.Generator, name: str) -> Location
         route_t = rounded(route_t, family.turn_radius)
     obstacles = []
     for s_k, lateral, shape in placed:
-        (p,), (n,) = _along(corridor, np.array([s_k]))
+        (p,), (n,) = along(corridor, np.array([s_k]))
         pos = p + lateral * n
         obstacles.append(Obstacle((round(float(pos[0]), 4), round(float(pos[1]), 4)), **shape))
     return Location(

@@ -51,6 +51,11 @@ class TelloCorneringEnv(NavEnv):
     unchanged. The ``image_nav`` camera looks ahead, 5 degrees down, 70 degrees vertical field of
     view.
 
+    ## Starting State
+    Hovering at rest at a seeded place of the route's first 35 % (by length), up to 0.5 m to
+    either side of it and at least 0.3 m from the walls, facing any way (uniform over the full
+    turn), as the LoCoBot starts.
+
     ## Episode End
     Terminates on success (the goal node reached); truncates at the time limit (400 steps, 100 s)
     or on divergence.
@@ -62,6 +67,7 @@ class TelloCorneringEnv(NavEnv):
     env_id = "CrossFormer/Tello-Cornering-v0"
     locations = TELLO_LOCATIONS
     robot_xml = XML_DIR / "tello.xml"
+    start_share, start_lateral, start_heading = 0.35, 0.5, math.pi
     physics_dt = 0.0025
     flight_height = 1.0  # m
     # Loop gains: horizontal velocity and height (1/s, 1/s^2), attitude (natural frequency rad/s).
