@@ -40,9 +40,11 @@ def sample_positions(
     gap: Callable[[int, int], float],
 ) -> list[np.ndarray]:
     """Rejection-sample ``n`` xy positions in the box [low, high] whose distance from the robot's
-    base lies in ``reach`` (min, max), with at least ``gap(i, j)`` between positions i and j."""
+    base lies in ``reach`` (min, max), with at least ``gap(i, j)`` between positions i and j.
+    ``low``/``high`` are one box for all (shape (2,)) or one per position (shape (n, 2))."""
+    low, high = np.broadcast_to(low, (n, 2)), np.broadcast_to(high, (n, 2))
     for _ in range(1000):
-        pts = [rng.uniform(low, high) for _ in range(n)]
+        pts = [rng.uniform(low[i], high[i]) for i in range(n)]
         ok = all(reach[0] <= np.linalg.norm(p) <= reach[1] for p in pts) and all(
             np.linalg.norm(pts[i] - pts[j]) >= gap(i, j) for i in range(n) for j in range(i)
         )

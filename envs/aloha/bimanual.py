@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,7 @@ from scipy.spatial.transform import Rotation
 from crossformer_bench.envs.arm import Arm, ArmSpec
 from crossformer_bench.envs.base import MujocoTaskEnv
 from crossformer_bench.envs.scene import SceneQueries
+from crossformer_bench.envs.tabletop import sample_positions
 from crossformer_bench.spec import (
     IMAGE_HIGH,
     IMAGE_LEFT_WRIST,
@@ -28,6 +30,21 @@ FINGER_TRAVEL = 0.036  # one pad's opening (m)
 # Gripper pointing down with its fingers across the world x axis, in each arm's base frame.
 TOP_DOWN = Rotation.from_euler("y", np.pi / 2)
 HOME_Q = np.array([0.0, -0.6, 0.9, 0.0, 0.9, 0.0])
+
+
+def sample_poses(
+    rng: np.random.Generator,
+    low: np.ndarray,
+    high: np.ndarray,
+    yaw: np.ndarray,
+    gap: Callable[[int, int], float] = lambda i, j: 0.0,
+) -> list[tuple[np.ndarray, float]]:
+    """One (xy, yaw) pose per row of ``low``/``high``/``yaw`` (an object each): the position in
+    its box [low, high] on the table (origin midway between the arms), ``gap(i, j)`` apart, by
+    the shared ``sample_positions``; the heading uniform in [yaw[0], yaw[1]] (rad)."""
+    low, high, yaw = np.atleast_2d(low), np.atleast_2d(high), np.atleast_2d(yaw)
+    pts = sample_positions(rng, len(low), low, high, (0.0, np.inf), gap)
+    return [(p, float(rng.uniform(*y))) for p, y in zip(pts, yaw, strict=True)]
 
 
 def arm_spec(side: str) -> ArmSpec:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from crossformer_bench.envs.aloha.bimanual import AlohaBimanualEnv
+from crossformer_bench.envs.aloha.bimanual import AlohaBimanualEnv, sample_poses
 from crossformer_bench.envs.base import Evaluation
 
 HALF = 0.0175  # each half's half length along the roll
@@ -16,6 +16,15 @@ BLADE_POS = np.array([0.0, 0.0, -0.02])  # blade centre in the knife's frame
 CUT_PLANE_TOL = 0.008  # the blade within 8 mm of the roll's middle plane
 CUT_ANGLE_COS = np.cos(np.deg2rad(25.0))  # and within 25 degrees of parallel to it
 CUT_DEPTH = 0.004  # its edge down to within 4 mm of the board
+BOARD_Z = 0.006
+# Drawn per episode (m, rad; table frame, origin midway between the arms): the board's centre
+# and heading, the knife block's (nearer the right arm), and the roll's place on the board (its
+# centre from the board's, in the board's frame) and heading relative to the board.
+BOARD_LOW, BOARD_HIGH, BOARD_YAW = np.array([-0.03, -0.02]), np.array([0.07, 0.12]), (-0.4, 0.4)
+BLOCK_LOW, BLOCK_HIGH, BLOCK_YAW = np.array([0.12, -0.2]), np.array([0.26, -0.04]), (-0.5, 0.5)
+SUSHI_ON_BOARD = np.array([0.04, 0.025])  # +- this from the board's centre
+SUSHI_YAW = (-0.5, 0.5)
+BOARD_BLOCK_GAP = 0.21  # centre to centre
 
 
 class AlohaCutSushiEnv(AlohaBimanualEnv):
@@ -29,13 +38,22 @@ class AlohaCutSushiEnv(AlohaBimanualEnv):
     does not collide with the roll: the blade's plane within 8 mm of the roll's middle and within
     25 degrees of parallel to it, across the roll, and its edge down to within 4 mm of the board.
     A blade brought down beside the roll (a near miss) does not cut. Positions and headings are
-    drawn from the seed. The instruction is "use the knife to cut the sushi". The shared
-    ``AlohaBimanualEnv`` docstring documents the spaces.
+    drawn from the seed (see Starting State). The instruction is "use the knife to cut the
+    sushi". The shared ``AlohaBimanualEnv`` docstring documents the spaces.
 
     ## Success
     The roll is cut (its halves are released from each other) and the knife is still held.
     Stages in ``info``: ``knife_grasped``, ``knife_drawn`` (lifted out of the block), ``cut``;
     ``partial_success`` is ``knife_drawn``.
+
+    ## Starting State
+    Both arms at home, grippers open. Uniform draws (table frame: origin midway between the arm
+    bases, +x toward the right arm): the board's centre at x in [-0.03, 0.07] m, y in
+    [-0.02, 0.12] m, heading in [-0.4, 0.4] rad; the roll's centre within +-4 cm along and
+    +-2.5 cm across the board from its centre, heading within +-0.5 rad of the board's; the knife
+    block's centre at x in [0.12, 0.26] m, y in [-0.2, -0.04] m, heading in [-0.5, 0.5] rad, at
+    least 21 cm from the board's centre. The roll stays where the right arm reaches over it
+    (x >= -0.09 m); settled for 0.3 s.
 
     ## Episode End
     Terminates on success; truncates at the time limit (400 steps, 20 s) or on divergence.
@@ -52,14 +70,22 @@ class AlohaCutSushiEnv(AlohaBimanualEnv):
         self._whole = self.model.eq("sushi_whole").id
 
     def _layout(self, rng: np.random.Generator) -> None:
-        centre = np.array([rng.uniform(-0.04, 0.04), rng.uniform(0.02, 0.08), SUSHI_Z])
-        yaw = rng.uniform(-0.3, 0.3)
+        (board, board_yaw), (block, block_yaw), (offset, sushi_yaw) = sample_poses(
+            rng,
+            np.array([BOARD_LOW, BLOCK_LOW, -SUSHI_ON_BOARD]),
+            np.array([BOARD_HIGH, BLOCK_HIGH, SUSHI_ON_BOARD]),
+            np.array([BOARD_YAW, BLOCK_YAW, SUSHI_YAW]),
+            gap=lambda i, j: BOARD_BLOCK_GAP if {i, j} == {0, 1} else 0.0,
+        )
+        self.set_mocap_pose("board", np.r_[board, BOARD_Z], board_yaw)
+        c, s = np.cos(board_yaw), np.sin(board_yaw)
+        centre = np.r_[board + np.array([[c, -s], [s, c]]) @ offset, SUSHI_Z]
+        yaw = board_yaw + sushi_yaw
         axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         self.set_body_pose("sushi_a", centre - HALF * axis, yaw)
         self.set_body_pose("sushi_b", centre + HALF * axis, yaw)
-        block = np.array([rng.uniform(0.16, 0.24), rng.uniform(-0.14, -0.08), 0.03])
-        self.set_mocap_pose("knife_block", block)
-        self.set_body_pose("knife", np.r_[block[:2], KNIFE_Z])
+        self.set_mocap_pose("knife_block", np.r_[block, 0.03], block_yaw)
+        self.set_body_pose("knife", np.r_[block, KNIFE_Z], block_yaw)
 
     def _reset_task(self) -> None:
         self._stages = {"knife_grasped": False, "knife_drawn": False, "cut": False}

@@ -119,13 +119,14 @@ class UncapExpert(BimanualExpert):
 
 class CutSushiExpert(BimanualExpert):
     """Right arm: grasp the knife's handle from above, draw it straight up out of the block, turn
-    the blade across the roll above its middle, and bring it down to the board. The left arm
-    stays at home."""
+    the blade across the roll just above its middle (low, so the arm reaches the far side of
+    the table), and bring it down to the board. The left arm stays at home."""
 
     PHASES = ("above", "descend", "close", "draw", "over", "cut", "hold")
     HANDLE_GRASP = 0.065  # TCP above the knife's origin
     DRAW = 0.16
     BLADE_TO_TCP = 0.12  # the blade's edge below the TCP when held
+    OVER = 0.06  # the blade's edge this far above the board when it turns over the roll
 
     def act(self, observation=None) -> np.ndarray:
         from crossformer_bench.envs.aloha.cut_sushi import BOARD_TOP
@@ -133,10 +134,11 @@ class CutSushiExpert(BimanualExpert):
         env = self.env
         if self.phase in ("above", "descend", "close"):
             self.grasp = env.body_pos("knife") + self.HANDLE_GRASP * UP
+            self.knife_yaw = env.body_yaw("knife")
         a, b = env.body_pos("sushi_a"), env.body_pos("sushi_b")
         middle, along = (a + b) / 2, b - a
         cut_yaw = float(np.arctan2(along[1], along[0]))
-        knife_yaw = 0.0
+        knife_yaw = self.knife_yaw
         if self.phase == "above":
             target, yaw = self.grasp + 0.08 * UP, knife_yaw
         elif self.phase in ("descend", "close"):
@@ -144,7 +146,7 @@ class CutSushiExpert(BimanualExpert):
         elif self.phase == "draw":
             target, yaw = self.grasp + self.DRAW * UP, knife_yaw
         elif self.phase == "over":
-            target = np.r_[middle[:2], self.grasp[2] + self.DRAW]
+            target = np.r_[middle[:2], BOARD_TOP + self.BLADE_TO_TCP + self.OVER]
             yaw = cut_yaw + np.pi / 2
         else:
             target = np.r_[middle[:2], BOARD_TOP + self.BLADE_TO_TCP - 0.002]

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from crossformer_bench.envs.aloha.bimanual import AlohaBimanualEnv
+from crossformer_bench.envs.aloha.bimanual import AlohaBimanualEnv, sample_poses
 from crossformer_bench.envs.base import Evaluation
 
 CAP_FIT_OFFSET = 0.05  # the cap's origin on the pen's axis when fitted
 FIT_RELEASE = 0.003  # pulled this far along the pen, the friction fit lets go (m)
 SEPARATED = 0.03  # success: the cap this far beyond its fitted place (m)
 PEN_Z = 0.006
+# The pen's origin (the middle of its barrel) is drawn in this box (m), its heading in PEN_YAW
+# (rad, 0: the cap toward the right arm): where both arms reach it top-down.
+PEN_LOW = np.array([-0.12, -0.16])
+PEN_HIGH = np.array([0.08, 0.16])
+PEN_YAW = np.array([-0.7, 0.7])
 
 
 class AlohaUncapEnv(AlohaBimanualEnv):
@@ -21,13 +26,19 @@ class AlohaUncapEnv(AlohaBimanualEnv):
     the tip toward the right arm. One arm must hold the pen while the other pulls the cap off:
     the cap sits on a friction fit (a weld that lets go once the cap has been pulled 3 mm along
     the pen; the fit holds against the pen's own weight and against pushes). The pen's position
-    and heading are drawn from the seed. The instruction is "uncap the pen". The shared
-    ``AlohaBimanualEnv`` docstring documents the spaces.
+    and heading are drawn from the seed (see Starting State). The instruction is "uncap the
+    pen". The shared ``AlohaBimanualEnv`` docstring documents the spaces.
 
     ## Success
     The fit has let go, the cap's centre is at least 3 cm beyond its fitted place along the pen,
     and the pen is held by the left gripper off the table. Stages in ``info``: ``pen_grasped``,
     ``cap_grasped``, ``cap_off``; ``partial_success`` is ``cap_off``.
+
+    ## Starting State
+    Both arms at home, grippers open; the pen's centre uniform at x in [-0.12, 0.08] m, y in
+    [-0.16, 0.16] m (table frame: origin midway between the arm bases, +x toward the right arm),
+    its heading uniform in [-0.7, 0.7] rad (0: the cap points at the right arm): the region
+    where both arms reach the pen top-down; settled for 0.3 s.
 
     ## Episode End
     Terminates on success; truncates at the time limit (400 steps, 20 s) or on divergence.
@@ -44,8 +55,8 @@ class AlohaUncapEnv(AlohaBimanualEnv):
         self._fit = self.model.eq("cap_fit").id
 
     def _layout(self, rng: np.random.Generator) -> None:
-        pos = np.array([rng.uniform(-0.06, 0.02), rng.uniform(-0.05, 0.05), PEN_Z])
-        yaw = rng.uniform(-0.3, 0.3)
+        ((xy, yaw),) = sample_poses(rng, PEN_LOW, PEN_HIGH, PEN_YAW)
+        pos = np.r_[xy, PEN_Z]
         self.set_body_pose("pen", pos, yaw)
         axis = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         self.set_body_pose("cap", pos + CAP_FIT_OFFSET * axis, yaw)

@@ -74,7 +74,11 @@ class WidowXTabletopEnv(PickPlaceTask, ArmTabletopEnv):
 
     ## Starting State
     Arm at its home pose above the counter with the gripper open; the task objects and one or two
-    distractors (can, block, sponge, ball) at seeded random positions and yaws, settled for 0.3 s.
+    distractors (can, block, sponge, ball; the variant names them) at seeded random positions and
+    yaws, settled for 0.3 s. Positions are uniform in ``LAYOUT_LOW``..``LAYOUT_HIGH`` (x in
+    [0.2, 0.44] m, y in [-0.2, 0.2] m), within ``REACH`` (0.44 m) of the base and each two apart
+    by at least the sum of their clearance radii (``sample_positions``); yaws are uniform in
+    [-pi, pi].
 
     ## Episode End
     Terminates on success; truncates at the time limit (60 steps, 12 s) or when physics diverges
