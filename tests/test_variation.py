@@ -5,6 +5,7 @@ import numpy as np
 
 import crossformer_bench  # noqa: F401
 from crossformer_bench.envs.aloha import cut_sushi, uncap
+from crossformer_bench.envs.franka import flip_pot
 
 SEEDS = range(30)
 POS_TOL = 0.01  # m: settling may nudge a free object
@@ -76,4 +77,24 @@ def test_cut_sushi_ranges():
         assert np.linalg.norm(board - block) >= cs.BOARD_BLOCK_GAP - 1e-6
         assert _in_box(offset, -cs.SUSHI_ON_BOARD, cs.SUSHI_ON_BOARD)
         assert cs.SUSHI_YAW[0] - YAW_TOL <= sushi_yaw <= cs.SUSHI_YAW[1] + YAW_TOL
+    _assert_varied(layouts)
+
+
+def _flip_pot(u) -> list[float]:
+    x, y = u.body_pos("pot")[:2]
+    axis = u.pot_axis()
+    turn = _wrap(np.arctan2(axis[1], axis[0]) - np.arctan2(y, x))
+    return [x, y, turn, float(u.variant == "opening facing left")]
+
+
+def test_flip_pot_ranges():
+    layouts = _layouts("CrossFormer/Franka-FlipPot-v0", _flip_pot)
+    lo, hi = np.deg2rad(flip_pot.OPENING_TURN_DEG)
+    for x, y, turn, left in layouts:
+        assert _in_box(np.array([x, y]), flip_pot.POT_LOW, flip_pot.POT_HIGH)
+        reach = np.hypot(x, y)
+        assert flip_pot.POT_REACH[0] - POS_TOL <= reach <= flip_pot.POT_REACH[1] + POS_TOL
+        assert lo - YAW_TOL <= abs(turn) <= hi + YAW_TOL
+        assert (turn > 0) == bool(left)  # the variant names the side the opening faces
+    assert {lay[3] for lay in layouts} == {0.0, 1.0}
     _assert_varied(layouts)

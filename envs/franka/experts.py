@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
+import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from crossformer_bench.envs.expert import PhaseExpert
 
 HALF_TURN = Rotation.from_euler("z", np.pi)
-
-if TYPE_CHECKING:
-    pass
 
 
 class WaypointExpert(PhaseExpert):
@@ -37,17 +33,17 @@ class FlipPotExpert(WaypointExpert):
     """
 
     PHASES = ("orient", "pregrasp", "enter", "close", "flip", "open", "retreat", "hold")
-    GRASP_DEPTH = 0.088  # grasp point along the pot's axis from its base (the rim is at 0.1)
+    RIM_GAP = 0.012  # grasp point this far inside the rim, along the pot's axis
     ARC_STEP = 0.07  # rad of pot rotation per control step
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
         self.theta = 0.0
         self.plan = None
-        self.flip_variant: bool | None = None
+        self.half_turn: bool | None = None
 
     def _plan(self):
-        from crossformer_bench.envs.franka.flip_pot import LYING_Z, POT_APOTHEM
+        from crossformer_bench.envs.franka.flip_pot import LYING_Z, POT_APOTHEM, POT_HALF_HEIGHT
 
         env = self.env
         r = env.body_rot("pot").as_matrix()
@@ -56,29 +52,57 @@ class FlipPotExpert(WaypointExpert):
         up = np.array([0.0, 0.0, 1.0])
         # Pinch the top wall near the rim: approach along -u (into the opening), fingers vertical,
         # one inside the pot under the wall and one above it.
-        grasp = p0 + self.GRASP_DEPTH * u + POT_APOTHEM * up
-        pivot = p0 - LYING_Z * up
+        grasp = p0 + (2 * POT_HALF_HEIGHT - self.RIM_GAP) * u + POT_APOTHEM * up
         z_axis, y_axis = -u, up
-        grasp_rot = Rotation.from_matrix(
-            np.column_stack([np.cross(y_axis, z_axis), y_axis, z_axis])
-        )
-        # The gripper is symmetric under a half turn about its approach axis. Which of the two
-        # grasps the Panda reaches without winding its wrist into a limit depends on which side
-        # the opening is turned to (measured over 80 layouts; the layout avoids +-10 degrees).
-        if self.flip_variant is None:
-            self.flip_variant = bool(np.arctan2(u[1], u[0]) < 0)
-        if self.flip_variant:
-            grasp_rot = grasp_rot * HALF_TURN
-        return {
-            "grasp": grasp,
-            "rot": grasp_rot,
-            "pivot": pivot,
-            "v": v,
-            "u": u,
-        }
+        rot = Rotation.from_matrix(np.column_stack([np.cross(y_axis, z_axis), y_axis, z_axis]))
+        plan = {"grasp": grasp, "pivot": p0 - LYING_Z * up, "v": v, "u": u}
+        # The gripper is symmetric under a half turn about its approach axis; which of the two
+        # grasps the Panda follows through without running a joint into its limit depends on the
+        # layout, so rehearse both once and keep the better.
+        if self.half_turn is None:
+            errors = [self._rehearse({**plan, "rot": r}) for r in (rot * HALF_TURN, rot)]
+            self.half_turn = bool(errors[0] < errors[1])
+        plan["rot"] = rot * HALF_TURN if self.half_turn else rot
+        return plan
 
-    def _arc_pose(self, theta: float):
-        p = self.plan
+    def _waypoints(self, plan):
+        """The poses the TCP passes through, in order: above, before and in the opening, the arc
+        and the lift off the rim."""
+        lift, rise = plan["grasp"] + 0.08 * plan["u"], np.array([0.0, 0.0, 0.1])
+        poses = [(lift + rise, plan["rot"]), (lift, plan["rot"]), (plan["grasp"], plan["rot"])]
+        for theta in [*np.arange(self.ARC_STEP, np.pi / 2, self.ARC_STEP), np.pi / 2]:
+            poses.append(self._arc_pose(theta, plan))
+        end, end_rot = poses[-1]
+        return [*poses, (end + np.array([0.0, 0.0, 0.12]), end_rot)]
+
+    def _rehearse(self, plan) -> float:
+        """Run the controller's IK (no physics) through the plan's waypoints from where the arm
+        is commanded now; the worst distance (m, plus 0.1 m per rad) the TCP stays from one."""
+        env = self.env
+        ctrl, arm, model = env.controller, env.robot, env.model
+        dp, dr = env.arm_spec.max_delta_pos, env.arm_spec.max_delta_rot
+        scratch = mujoco.MjData(model)
+        pos, rot, q = ctrl.pos.copy(), ctrl.rot, ctrl.q_target.copy()
+        worst = 0.0
+        for target, target_rot in self._waypoints(plan):
+            for _ in range(30):
+                dpos = np.clip(target - pos, -dp, dp)
+                drot = np.clip((target_rot * rot.inv()).as_euler("xyz"), -dr, dr)
+                pos = np.clip(pos + dpos, ctrl.low, ctrl.high)
+                rot = Rotation.from_euler("xyz", drot) * rot
+                q = arm.ik(q, pos, rot, posture=ctrl.posture)
+                if np.abs(dpos).max() < 1e-4 and np.abs(drot).max() < 1e-3:
+                    break
+            scratch.qpos[arm.arm_qpos] = q
+            mujoco.mj_kinematics(model, scratch)
+            tcp = scratch.site_xpos[arm.tcp]
+            tcp_rot = Rotation.from_matrix(scratch.site_xmat[arm.tcp].reshape(3, 3))
+            err = np.linalg.norm(target - tcp) + 0.1 * (target_rot * tcp_rot.inv()).magnitude()
+            worst = max(worst, float(err))
+        return worst
+
+    def _arc_pose(self, theta: float, plan=None):
+        p = self.plan if plan is None else plan
         turn = Rotation.from_rotvec(-theta * p["v"])
         return p["pivot"] + turn.apply(p["grasp"] - p["pivot"]), turn * p["rot"]
 
