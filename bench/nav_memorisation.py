@@ -24,7 +24,7 @@ from crossformer_bench.data.generate import GenerateConfig, generate
 from crossformer_bench.evaluation import RunConfig, evaluate
 from crossformer_bench.evaluation.protocol import get_protocol, wilson_interval
 from crossformer_bench.evaluation.results import summarize
-from crossformer_bench.training.trainer import TrainConfig, train
+from crossformer_bench.training.trainer import single_dataset_run, train
 
 ARMS = {"training layouts": "training", "evaluation locations": "evaluation"}
 ROWS = [s for s in spec.paper_env_specs() if s.embodiment == "LoCoBot"]
@@ -39,16 +39,7 @@ def run_arm(root: Path, layouts: str, args) -> dict:
     manifest = generate(cfg, data, workers=args.workers)
     run = arm / "run"
     train(
-        TrainConfig(
-            out=str(run),
-            data=str(arm / "data"),
-            mixture="single:locobot_sim",
-            config=args.config,
-            steps=args.steps,
-            warmup=min(500, args.steps // 10),
-            val_every=max(1, args.steps // 6),
-            seed=0,
-        ),
+        single_dataset_run(run, arm / "data", "locobot_sim", args.config, args.steps),
         resume=(run / "last").exists(),
     )
     config = RunConfig(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import inspect
+import json
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -16,9 +17,11 @@ from rich.table import Table
 from crossformer_bench import leaderboard
 from crossformer_bench.evaluation import (
     PROTOCOLS,
+    REFERENCE_POLICIES,
     RunConfig,
     evaluate,
     plot_results,
+    reference_scores,
     render_markdown,
     summarize,
 )
@@ -27,10 +30,11 @@ from crossformer_bench.fileio import atomic_write
 from crossformer_bench.policies import (
     POLICIES,
     PolicyLoadError,
+    PolicyUnavailable,
     available_policies,
     resolve_policy,
 )
-from crossformer_bench.spec import EMBODIMENTS, ENVS, EnvSpec, paper_env_specs
+from crossformer_bench.spec import EMBODIMENTS, ENVS, SUITES, EnvSpec, suite_env_specs
 
 app = typer.Typer(
     help="CrossFormer's evaluation, rebuilt in MuJoCo: list the envs, evaluate a policy.",
@@ -59,7 +63,9 @@ def list_envs() -> None:
             s.embodiment + (" (zero-shot)" if EMBODIMENTS[s.embodiment].zero_shot else ""),
             s.head,
             s.modality,
-            f"{s.paper_trials} {s.trial_unit}" if s.evaluated else "data only",
+            f"{s.paper_trials} {s.trial_unit}" + (" (headroom)" if s.beside_paper else "")
+            if s.evaluated
+            else "data only",
             s.metric,
             "yes" if s.registered else "no",
         )
@@ -80,12 +86,14 @@ def _valid(names) -> str:
 
 def _resolve_suite(values: list[str]) -> tuple[list[EnvSpec], list[str]]:
     """The built envs to run and the ids of the spec envs left out because they are not built."""
-    if "paper" in values:
-        if len(values) > 1:
-            raise typer.BadParameter("'paper' means every env; give it alone", param_hint="--suite")
-        return [s for s in paper_env_specs() if s.registered], [
-            s.id for s in paper_env_specs() if not s.registered
-        ]
+    for name in SUITES:
+        if name in values:
+            if len(values) > 1:
+                raise typer.BadParameter(
+                    f"{name!r} names a whole suite; give it alone", param_hint="--suite"
+                )
+            rows = suite_env_specs(name)
+            return [s for s in rows if s.registered], [s.id for s in rows if not s.registered]
     specs: list[EnvSpec] = []
     for v in dict.fromkeys(values):
         if v == "extended":
@@ -95,7 +103,8 @@ def _resolve_suite(values: list[str]) -> tuple[list[EnvSpec], list[str]]:
             )
         if v not in ENVS:
             raise typer.BadParameter(
-                f"unknown env id {v!r}; valid: 'paper' or an env id:{_valid(ENVS)}",
+                f"unknown env id {v!r}; valid: a suite ({', '.join(SUITES)}) or an env id:"
+                f"{_valid(ENVS)}",
                 param_hint="--suite",
             )
         if not ENVS[v].registered:
@@ -105,6 +114,40 @@ def _resolve_suite(values: list[str]) -> tuple[list[EnvSpec], list[str]]:
             )
         specs.append(ENVS[v])
     return specs, []
+
+
+def _server_metadata(policy: str, factory, url: str | None) -> dict | None:
+    """For a policy that takes a url: check one is given and the server answers; its metadata."""
+    takes = _parameters(factory).get("url")
+    if takes is None:
+        if url is not None:
+            raise typer.BadParameter(f"policy {policy!r} takes no --url", param_hint="--url")
+        return None
+    if url is None:
+        raise typer.BadParameter(
+            f"policy {policy!r} needs --url ws://HOST:PORT (a `crossformer-bench serve`)",
+            param_hint="--url",
+        )
+    from crossformer_bench.policies.remote import fetch_metadata
+
+    try:
+        return fetch_metadata(url)
+    except (ValueError, PolicyUnavailable) as e:
+        raise typer.BadParameter(str(e), param_hint="--url") from None
+
+
+def _board_references(protocol: str):
+    """The reference policies' scores on ``protocol`` from the board, or none and why."""
+    try:
+        refs = reference_scores(leaderboard.read_board(), protocol)
+    except leaderboard.SubmissionError as e:
+        return {}, f"No reference columns: the board could not be read ({e})."
+    if not refs:
+        return {}, (
+            f"No reference columns: the board has no rows of {', '.join(REFERENCE_POLICIES)} "
+            f"under the {protocol} protocol (`crossformer-bench references` puts them there)."
+        )
+    return refs, ""
 
 
 @app.command("evaluate")
@@ -118,9 +161,10 @@ def evaluate_cmd(
     suite: Annotated[
         list[str] | None,
         typer.Option(
-            help="'paper' (every env of the spec; the built ones run, the missing ones are "
-            "listed) or env ids (see `crossformer-bench list`): --suite ID1 ID2, "
-            "--suite ID1,ID2 or --suite ID1 --suite ID2.",
+            help="'paper' (the paper's table: its 13 rows; the built ones run, the missing ones "
+            "are listed), 'headroom' (the harder rows added beside it), 'all' (both) or env ids "
+            "(see `crossformer-bench list`): --suite ID1 ID2, --suite ID1,ID2 or --suite ID1 "
+            "--suite ID2.",
         ),
     ] = None,
     protocol: Annotated[
@@ -153,6 +197,10 @@ def evaluate_cmd(
         Path | None,
         typer.Option(help="Write a rerun recording (.rrd) of each episode into this folder."),
     ] = None,
+    url: Annotated[
+        str | None,
+        typer.Option(help="--policy remote: the policy server, ws://HOST:PORT."),
+    ] = None,
     env_ids: Annotated[
         list[str] | None,
         typer.Argument(
@@ -181,6 +229,15 @@ def evaluate_cmd(
             f"policy {policy!r} needs a --checkpoint (a folder from `crossformer-bench train`)",
             param_hint="--checkpoint",
         )
+    server_metadata = _server_metadata(policy, factory, url)
+    served_at = (server_metadata or {}).get("image_size")
+    if served_at is not None:  # a served checkpoint's training size: the envs must match it
+        if image_size is not None and image_size != served_at:
+            raise typer.BadParameter(
+                f"the policy at {url} was trained at {served_at} px; {image_size} px is refused",
+                param_hint="--image-size",
+            )
+        image_size = int(served_at)
     image_size = _image_size(factory, checkpoint, image_size)
     proto = PROTOCOLS[protocol]
     wanted = [v for item in (suite or []) + (env_ids or []) for v in item.split(",") if v]
@@ -201,6 +258,7 @@ def evaluate_cmd(
         trials=trials,
         checkpoint=str(checkpoint.resolve()) if checkpoint else None,
         image_size=image_size,
+        url=url,
     )
 
     columns = (
@@ -224,8 +282,20 @@ def evaluate_cmd(
             err_console.print(f"[red]error:[/] {e}")
             raise typer.Exit(1) from None
 
+    if server_metadata is not None:
+        run_json = out / "run.json"
+        stored = json.loads(run_json.read_text())
+        stored["server_metadata"] = server_metadata
+        atomic_write(run_json, json.dumps(stored, indent=2, default=str) + "\n")
+    failed = [e for e in episodes if e.get("error")]
+    if failed:
+        err_console.print(
+            f"[yellow]{len(failed)} episodes failed on the policy's side[/] (score 0), e.g. "
+            f"{failed[0]['env_id']} seed {failed[0]['seed']}: {failed[0]['error']}"
+        )
     results = summarize(episodes, specs, protocol)
-    table = render_markdown(results, config, missing)
+    references, reference_note = _board_references(protocol)
+    table = render_markdown(results, config, missing, references, reference_note)
     atomic_write(out / "results.md", table)
     plot_results(results, out / "results.png", f"{policy}: {protocol} protocol")
     unmet = [f"{r.spec.id} ({r.trials})" for r in results if not proto.accepts(r.spec, r.trials)]
@@ -272,38 +342,43 @@ def _image_size(factory, checkpoint: Path | None, asked: int | None) -> int:
     return size
 
 
-EXPERT_TRAINERS = ("go1",)
-
-
 @app.command("train-expert")
 def train_expert_cmd(
-    robot: Annotated[str, typer.Argument(help=f"Which RL expert: {', '.join(EXPERT_TRAINERS)}.")],
+    robot: Annotated[
+        str,
+        typer.Argument(help="Which RL expert: go1 (the flat row), go1-robust (its robust row)."),
+    ],
     minutes: Annotated[float, typer.Option(min=0.1, help="Wall-clock training time.")] = 20.0,
-    out: Annotated[Path, typer.Option(help="Run folder (checkpoints, learning curve).")] = Path(
-        "runs/go1_expert"
-    ),
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="Run folder (checkpoints, learning curve); default runs/<expert>_expert."
+        ),
+    ] = None,
     resume: Annotated[bool, typer.Option(help="Continue the run in --out.")] = False,
     n_envs: Annotated[int, typer.Option(min=1, help="Parallel (DummyVecEnv) envs.")] = 8,
     seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
     ship: Annotated[
         bool,
         typer.Option(
-            help="Afterwards copy the policy into assets/go1_expert and record its reference "
+            help="Afterwards copy the policy into its assets/ folder and record its reference "
             "rewards (reference.json) on the paper seed."
         ),
     ] = False,
 ) -> None:
-    """Train an RL expert with stable-baselines3 PPO (the Go1 walking expert)."""
-    if robot not in EXPERT_TRAINERS:
-        raise typer.BadParameter(
-            f"unknown expert {robot!r}; valid:{_valid(EXPERT_TRAINERS)}", param_hint="ROBOT"
-        )
+    """Train an RL expert with stable-baselines3 PPO (the Go1 walking experts)."""
     from crossformer_bench.envs.go1 import train as go1_train
 
-    run = go1_train.train(minutes=minutes, out=out, resume=resume, n_envs=n_envs, seed=seed)
+    if robot not in go1_train.RECIPES:
+        raise typer.BadParameter(
+            f"unknown expert {robot!r}; valid:{_valid(go1_train.RECIPES)}", param_hint="ROBOT"
+        )
+    run = go1_train.train(
+        minutes=minutes, out=out, resume=resume, n_envs=n_envs, seed=seed, recipe=robot
+    )
     console.print(f"Wrote {run}/: latest.zip, vecnormalize.json, learning_curve.csv/.png")
     if ship:
-        dest = go1_train.ship(run)
+        dest = go1_train.ship(run, recipe=robot)
         console.print(f"Shipped the expert to {dest}/")
 
 
@@ -658,14 +733,76 @@ def validate_cmd(
 def leaderboard_add_cmd(
     file: Annotated[Path, typer.Argument(help="A submission CSV (evaluate's submission.csv).")],
     board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
+    replace: Annotated[
+        bool,
+        typer.Option(help="Replace the board's rows of the same policy, env and protocol."),
+    ] = False,
 ) -> None:
     """Validate a submission and add its rows to the board (refused files leave it unchanged)."""
     try:
-        n = leaderboard.add(file, board, ENVS)
+        n = leaderboard.add(file, board, ENVS, replace=replace)
     except leaderboard.SubmissionError as e:
         err_console.print(f"[red]refused:[/] {e}", highlight=False, soft_wrap=True)
         raise typer.Exit(1) from None
     console.print(f"added {n} rows from {file} to {board / leaderboard.BOARD_FILE}")
+
+
+@app.command("serve")
+def serve_cmd(
+    policy: Annotated[str, typer.Option(help=f"The policy to serve: {', '.join(POLICIES)}, ...")],
+    checkpoint: Annotated[
+        Path | None, typer.Option(exists=True, help="Checkpoint the policy loads.")
+    ] = None,
+    port: Annotated[int, typer.Option(min=0, max=65535, help="TCP port (0: any free one).")] = 8000,
+    host: Annotated[
+        str, typer.Option(help="Interface to bind; 0.0.0.0 serves other machines too.")
+    ] = "127.0.0.1",
+) -> None:
+    """Serve a policy over a websocket in openpi's protocol (see crossformer_bench/serve.py);
+    evaluate it from anywhere with `evaluate --policy remote --url ws://HOST:PORT`."""
+    from crossformer_bench.serve import PolicyServer
+
+    try:
+        factory, _ = resolve_policy(policy)
+    except PolicyLoadError as e:
+        raise typer.BadParameter(str(e), param_hint="--policy") from None
+    if "url" in _parameters(factory):
+        raise typer.BadParameter("a remote policy cannot be served again", param_hint="--policy")
+    kwargs = {"checkpoint": str(checkpoint.resolve())} if checkpoint else {}
+    size = _image_size(factory, checkpoint, None) if checkpoint else None
+    server = PolicyServer(policy, kwargs, host=host, port=port, image_size=size).start()
+    console.print(f"serving {policy!r} on ws://{host}:{server.port} (Ctrl-C stops)")
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        server.shutdown()
+
+
+@app.command("references")
+def references_cmd(
+    protocol: Annotated[
+        str, typer.Option(help=f"Evaluation protocol: {', '.join(PROTOCOLS)}.")
+    ] = "paper",
+    suite: Annotated[str, typer.Option(help="Suite: paper, headroom or all.")] = "all",
+    workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
+    board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
+) -> None:
+    """Run the reference policies (random, mean-action, replay, expert) on a suite and put their
+    rows on the board, replacing older rows of theirs: the columns every results table shows."""
+    if suite not in SUITES:
+        raise typer.BadParameter(f"unknown suite {suite!r}; valid:{_valid(SUITES)}")
+    for policy in REFERENCE_POLICIES:
+        name = f"{policy}-{protocol}-{suite}"
+        out = Path("results") / "references" / name
+        evaluate_cmd(
+            policy=policy, suite=[suite], protocol=protocol, out=out, workers=workers, name=name
+        )
+        try:
+            n = leaderboard.add(out / "submission.csv", board, ENVS, replace=True)
+        except leaderboard.SubmissionError as e:
+            err_console.print(f"[red]refused:[/] {e}", highlight=False, soft_wrap=True)
+            raise typer.Exit(1) from None
+        console.print(f"{policy}: {n} rows on {board / leaderboard.BOARD_FILE}")
 
 
 @leaderboard_app.command("show")

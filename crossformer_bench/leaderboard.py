@@ -297,13 +297,20 @@ def read_board(board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) ->
     return parse(text, str(path), envs)
 
 
-def add(path: str | Path, board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) -> int:
+def add(
+    path: str | Path,
+    board: str | Path = BOARD,
+    envs: Mapping[str, EnvSpec] = ENVS,
+    replace: bool = False,
+) -> int:
     """Validate submission file ``path`` and append its rows to the board; returns the count.
 
     Refused (``SubmissionError`` naming the line) when the file is hostile or malformed (see
     ``_screen`` and ``parse``), or when a row repeats a (policy, env, protocol) already on the
-    board or reuses a submission name. The board is written through a temp file and a rename, so
-    it is never half written, and left byte-identical on any refusal."""
+    board or reuses a submission name. ``replace`` first drops the board's rows of the file's
+    (policy, env, protocol) triples instead (a rerun of a reference policy after an env changed).
+    The board is written through a temp file and a rename, so it is never half written, and left
+    byte-identical on any refusal."""
     path = Path(path)
     try:
         data = path.read_bytes()
@@ -311,6 +318,9 @@ def add(path: str | Path, board: str | Path = BOARD, envs: Mapping[str, EnvSpec]
         raise SubmissionError(f"{path}: cannot read: {e}") from None
     rows = parse(_screen(data, str(path)), str(path), envs)
     existing = read_board(board, envs)
+    if replace:
+        mine = {(r["policy"], r["env_id"], r["protocol"]) for r in rows}
+        existing = [r for r in existing if (r["policy"], r["env_id"], r["protocol"]) not in mine]
     taken = {(r["policy"], r["env_id"], r["protocol"]): r["submission"] for r in existing}
     names = {r["submission"] for r in existing}
     errors, seen = [], {}

@@ -115,7 +115,10 @@ class EnvSpec:
     locations, see ``trial_unit``) as in the paper's detailed results table. ``evaluated`` is
     False for the data-only rows: sim stand-ins for more of the paper's training embodiments,
     registered (and tested) like any env and recorded by the data generators, but not part of the
-    paper's evaluation table (``--suite paper``).
+    paper's evaluation table (``--suite paper``). ``beside_paper`` rows are evaluated rows the
+    benchmark adds beside the paper's (``--suite headroom``): harder versions of a paper row.
+    ``dataset`` names the sim dataset the row's data goes to when it is not its embodiment's
+    (``data.datasets``).
     """
 
     id: str
@@ -129,6 +132,8 @@ class EnvSpec:
     trial_unit: str = "trials"
     paper_score: float | None = None
     evaluated: bool = True
+    beside_paper: bool = False
+    dataset: str | None = None
 
     @property
     def head(self) -> str:
@@ -291,7 +296,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 NORMALIZED_REWARD,
                 30000,
                 "crossformer_bench.envs.go1.walk:Go1WalkEnv",
-                trial_unit="run(s) of 25 simulated minutes",
+                trial_unit="25-minute run(s)",
                 paper_score=1.0,
             ),
             EnvSpec(
@@ -305,6 +310,20 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 f"{_TELLO}.cornering:TelloCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.82,
+            ),
+            # Rows the benchmark adds beside the paper's (``--suite headroom``).
+            EnvSpec(
+                "CrossFormer/Go1-WalkRobust-v0",
+                "Go1",
+                "walk forward",
+                PROPRIO_ONLY,
+                1,
+                NORMALIZED_REWARD,
+                30000,
+                "crossformer_bench.envs.go1.walk_robust:Go1WalkRobustEnv",
+                trial_unit="25-minute run(s)",
+                beside_paper=True,
+                dataset="go1_robust_sim",
             ),
             # Data-only rows (evaluated=False): sim stand-ins for more training embodiments.
             EnvSpec(
@@ -355,6 +374,15 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
     }
 )
 
+# Headroom targets on the extended protocol (DESIGN.md; the headroom issue): every evaluated row's
+# expert scores at least EXPERT_FLOOR and random at most RANDOM_CEILING; the blind policies
+# (``replay``, ``mean-action``) stay under BLIND_CEILING by metric (navigation's metric gives
+# partial credit for driving part of the way). Go1's normalised reward has no targets: standing
+# still earns about 0.3 there, and the blind scores are reported.
+EXPERT_FLOOR = 0.95
+RANDOM_CEILING = 0.05
+BLIND_CEILING = MappingProxyType({SUCCESS: 0.15, SUBGOAL_FRACTION: 0.25})
+
 # Embodiments left out of the paper's best-prior-method average (no prior imitation method).
 EXCLUDED_FROM_BEST_PRIOR_AVERAGE = ("Go1",)
 
@@ -386,4 +414,25 @@ def env_families() -> dict[str, list[str]]:
 
 def paper_env_specs() -> list[EnvSpec]:
     """The rows of the paper's evaluation table (built or not), in table order."""
-    return [s for s in ENVS.values() if s.evaluated]
+    return [s for s in ENVS.values() if s.evaluated and not s.beside_paper]
+
+
+# Named suites of evaluated rows: the paper's table, the rows added beside it, and both.
+SUITES = MappingProxyType(
+    {
+        "paper": "the paper's evaluation table",
+        "headroom": "the harder rows the benchmark adds beside the paper's",
+        "all": "every evaluated row: the paper's and the added ones",
+    }
+)
+
+
+def suite_env_specs(name: str) -> list[EnvSpec]:
+    """The rows (built or not) of the suite ``name``, in table order."""
+    if name not in SUITES:
+        raise KeyError(f"unknown suite {name!r}; suites: {', '.join(SUITES)}")
+    return [
+        s
+        for s in ENVS.values()
+        if s.evaluated and (name == "all" or s.beside_paper == (name == "headroom"))
+    ]

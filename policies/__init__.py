@@ -15,13 +15,14 @@ from typing import Any
 
 import gymnasium as gym
 
-from crossformer_bench.policies.base import ChunkExecutor, Policy
+from crossformer_bench.policies.base import ChunkExecutor, Policy, PolicyUnavailable
 from crossformer_bench.policies.blind import MeanActionPolicy, ReplayPolicy
 from crossformer_bench.policies.crossformer.configuration import CONFIGS as CROSSFORMER_CONFIGS
 from crossformer_bench.policies.crossformer.configuration import get_config as crossformer_config
 from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
 from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
 from crossformer_bench.policies.random_policy import RandomPolicy
+from crossformer_bench.policies.remote import RemotePolicy
 from crossformer_bench.policies.scripted import ScriptedPolicy
 
 POLICIES: dict[str, Callable[..., Policy]] = {
@@ -33,6 +34,8 @@ POLICIES: dict[str, Callable[..., Policy]] = {
     "replay": ReplayPolicy,
     "mean-action": MeanActionPolicy,
     "crossformer": CrossFormerPolicy,
+    # A policy served over a websocket (`crossformer-bench serve`, or an openpi-style server).
+    "remote": RemotePolicy,
 }
 
 
@@ -161,6 +164,7 @@ __all__ = [
     "ChunkExecutor",
     "LearnedPolicy",
     "Policy",
+    "PolicyUnavailable",
     "available_policies",
     "get_learned",
     "make_policy",

@@ -25,6 +25,9 @@ class Policy(ABC):
     """
 
     name: str = "policy"
+    # True for a policy that reads the env's simulation state (the scripted experts), not only
+    # the observation: a policy server then mirrors the client's episode in an env of its own.
+    reads_env_state: bool = False
 
     def __init__(self, env: gym.Env):
         self.action_space = env.action_space
@@ -43,6 +46,11 @@ class Policy(ABC):
 
     def close(self) -> None:  # noqa: B027 - optional hook, most policies hold nothing
         """Release resources (models, renderers); the default holds none."""
+
+
+class PolicyUnavailable(RuntimeError):
+    """The policy cannot answer (a remote server that died, timed out or refused the request):
+    the runner records the episode as failed, with this message, and goes on."""
 
 
 class ChunkExecutor:
@@ -116,3 +124,12 @@ class ChunkExecutor:
         return clipped.astype(self.policy.action_space.dtype).reshape(
             self.policy.action_space.shape
         )
+
+    def next_actions(self, observation: dict[str, Any]) -> np.ndarray:
+        """Every action to run before the policy is queried again, shape ``(k, action_dim)``:
+        the executed part of a new chunk (receding) or this step's action (ensemble). A policy
+        server returns these, so its client runs them whole."""
+        actions = [self(observation)]
+        while self.mode == "receding" and self._queue:
+            actions.append(self(observation))
+        return np.stack(actions)

@@ -18,6 +18,7 @@ class ScriptedPolicy(Policy):
     """
 
     name = "scripted"
+    reads_env_state = True
 
     def __init__(self, env: gym.Env, noise: float = 0.0):
         super().__init__(env)

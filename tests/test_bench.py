@@ -30,6 +30,12 @@ TINY = {
         + ["--workers", "1", "--config", "tiny", "--image-size", "16"],
         "memorising the test maps is worth",
     ),
+    "reference_bc.py": (
+        ["--data", "{data}", "--root", "{data}/bc", "--families", "widowx_sim", "--steps", "1"]
+        + ["--trials", "2", "--workers", "1", "--config", "tiny", "--image-size", "16"],
+        "reference BC",
+    ),
+    "remote_latency.py": (["--calls", "3", "--image-size", "16"], "remote / in process"),
     "soak.py": (
         ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],
         "Carrot",

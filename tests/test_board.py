@@ -126,3 +126,19 @@ def test_cli_add_and_show(tmp_path, board):
 
 def test_the_shipped_board_reads():
     assert read_board() == [] or all(r["env_id"] for r in read_board())
+
+
+def test_replace_swaps_the_rows_of_a_rerun_and_nothing_else(tmp_path, board):
+    add(_file(tmp_path, _row("r", "random", score="0.25"), name="r1.csv"), board)
+    rerun = _file(tmp_path, _row("r", "random", score="0"), name="r2.csv")
+    before = _snapshot(board)
+    with pytest.raises(SubmissionError, match="already has policy 'random'"):
+        add(rerun, board)
+    assert _snapshot(board) == before
+    assert add(rerun, board, replace=True) == 1
+    rows = read_board(board)
+    assert [(r["submission"], r["policy"], r["score"]) for r in rows] == [
+        ("a", "scripted", 0.75),
+        ("a", "scripted", 0.5),
+        ("r", "random", 0.0),
+    ]

@@ -15,7 +15,7 @@ from crossformer_bench.policies import make_policy
 
 BUILT = spec.registered_env_ids()
 # Envs whose episode is long (Go1: 25 simulated minutes) run a short one in these generic tests.
-SHORT_EPISODE_STEPS = {"CrossFormer/Go1-Walk-v0": 400}
+SHORT_EPISODE_STEPS = {"CrossFormer/Go1-Walk-v0": 400, "CrossFormer/Go1-WalkRobust-v0": 400}
 
 
 @pytest.fixture(scope="module", params=BUILT)

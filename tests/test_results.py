@@ -115,3 +115,51 @@ def test_diverged_and_clipped_episodes_are_reported():
     text = render_markdown(results, RunConfig("random", "paper"))
     assert f"{SPOON}: 1 of 3 episodes diverged" in text
     assert f"{SPOON}: actions clipped to the action space on 4 of 30 steps" in text
+
+
+def _board_row(policy, env_id, score, trials, protocol="paper", checkpoint="", version="0.1.0"):
+    return {
+        "policy": policy,
+        "checkpoint": checkpoint,
+        "env_id": env_id,
+        "protocol": protocol,
+        "score": score,
+        "trials": trials,
+        "benchmark_version": version,
+    }
+
+
+def test_reference_columns_come_from_the_boards_rows_on_the_same_protocol(hand_made):
+    from crossformer_bench.evaluation import REFERENCE_POLICIES, reference_scores
+
+    board = [
+        _board_row("replay", SPOON, 0.25, 12),
+        _board_row("random", SPOON, 0.0, 12),
+        _board_row("random", CARROT, 0.0, 12),
+        _board_row("random", FLIP, 0.5, 75, protocol="extended"),  # another protocol
+        _board_row("expert", FLIP, 1.0, 12, checkpoint="ckpt"),  # a checkpoint: not a reference
+        _board_row("my-policy", FLIP, 1.0, 12),  # not a reference policy
+    ]
+    refs = reference_scores(board, "paper")
+    assert list(refs) == ["random", "replay"]  # REFERENCE_POLICIES order, present ones only
+    assert set(refs) <= set(REFERENCE_POLICIES)
+    assert set(refs["random"]) == {SPOON, CARROT}
+    results = summarize(hand_made, paper_env_specs(), "paper")
+    text = render_markdown(results, RunConfig("scripted", "paper", image_size=64), (), refs)
+    header = next(line for line in text.splitlines() if line.startswith("| Embodiment"))
+    assert header == "| Embodiment | Task | scripted | random | replay |"
+    spoon = next(line for line in text.splitlines() if "Put the spoon on the cloth" in line)
+    assert spoon.endswith("| 0.00 (12) | 0.25 (12) |")
+    flip = next(line for line in text.splitlines() if "Flip the pot upright" in line)
+    assert flip.endswith("| 0.25 (4) | | |")  # no reference rows for FlipPot: blank cells
+    assert "Reference columns (random, replay)" in text
+    # The evaluated policy never gets a second column of its own.
+    text = render_markdown(results, RunConfig("random", "paper", image_size=64), (), refs)
+    assert "| Embodiment | Task | random | replay |" in text
+
+
+def test_no_reference_rows_says_so(hand_made):
+    results = summarize(hand_made, paper_env_specs(), "paper")
+    note = "No reference columns: the board has none."
+    text = render_markdown(results, RunConfig("scripted", "paper", image_size=64), (), {}, note)
+    assert "| Embodiment | Task | scripted |\n" in text and note in text

@@ -3,7 +3,9 @@
 Every embodiment of ``spec.EMBODIMENTS`` that names the paper dataset it stands in for and is not
 zero-shot gives a dataset recorded from every built env of that embodiment (evaluated or
 data-only), with the experts' noise. A new env joins its embodiment's dataset, and a new
-embodiment its own dataset, with no change here beyond the spec rows.
+embodiment its own dataset, with no change here beyond the spec rows. A row that names its own
+``dataset`` (the robust Go1 row) gets a dataset of its own, standing in for the same paper
+dataset as its embodiment's.
 """
 
 from __future__ import annotations
@@ -17,7 +19,14 @@ from crossformer_bench import spec
 # per-dataset episode cap on steps where the env's own limit is far longer than a demonstration
 # needs (Go1 runs 25 minutes in evaluation; a demonstration walks 20 s).
 DEFAULT_EPISODES = MappingProxyType(
-    {"WidowX": 400, "Franka": 160, "ALOHA": 100, "LoCoBot": 144, "Go1": 100}
+    {
+        "widowx_sim": 400,
+        "franka_sim": 160,
+        "aloha_sim": 100,
+        "locobot_sim": 144,
+        "go1_sim": 100,
+        "go1_robust_sim": 100,
+    }
 )
 FALLBACK_EPISODES = 120
 EPISODE_STEPS = MappingProxyType({"Go1": 400})
@@ -59,7 +68,13 @@ class DatasetSpec:
 
 
 def dataset_name(embodiment: str) -> str:
+    """The name of ``embodiment``'s own dataset."""
     return f"{embodiment.lower()}_sim"
+
+
+def row_dataset(row: spec.EnvSpec) -> str:
+    """The dataset a spec row's data goes to (and whose statistics a policy uses on it)."""
+    return row.dataset or dataset_name(row.embodiment)
 
 
 def _build() -> dict[str, DatasetSpec]:
@@ -67,18 +82,16 @@ def _build() -> dict[str, DatasetSpec]:
     for emb in spec.EMBODIMENTS.values():
         if emb.zero_shot or not emb.paper_dataset:
             continue
-        ids = tuple(s.id for s in spec.ENVS.values() if s.embodiment == emb.name and s.registered)
-        if not ids:
-            continue
-        name = dataset_name(emb.name)
-        out[name] = DatasetSpec(
-            name,
-            emb.name,
-            ids,
-            emb.paper_dataset,
-            DEFAULT_EPISODES.get(emb.name, FALLBACK_EPISODES),
-            EPISODE_STEPS.get(emb.name),
-        )
+        rows = [s for s in spec.ENVS.values() if s.embodiment == emb.name and s.registered]
+        for name in dict.fromkeys(row_dataset(s) for s in rows):
+            out[name] = DatasetSpec(
+                name,
+                emb.name,
+                tuple(s.id for s in rows if row_dataset(s) == name),
+                emb.paper_dataset,
+                DEFAULT_EPISODES.get(name, FALLBACK_EPISODES),
+                EPISODE_STEPS.get(emb.name),
+            )
     return out
 
 

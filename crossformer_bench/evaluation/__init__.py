@@ -2,8 +2,11 @@
 
 from crossformer_bench.evaluation.protocol import PROTOCOLS, Protocol, get_protocol
 from crossformer_bench.evaluation.results import (
+    REFERENCE_POLICIES,
+    Reference,
     TaskResult,
     plot_results,
+    reference_scores,
     render_markdown,
     summarize,
 )
@@ -11,12 +14,15 @@ from crossformer_bench.evaluation.runner import RunConfig, evaluate
 
 __all__ = [
     "PROTOCOLS",
+    "REFERENCE_POLICIES",
+    "Reference",
     "Protocol",
     "RunConfig",
     "TaskResult",
     "evaluate",
     "get_protocol",
     "plot_results",
+    "reference_scores",
     "render_markdown",
     "summarize",
 ]

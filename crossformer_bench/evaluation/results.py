@@ -1,10 +1,15 @@
 """Per-task results, the paper-shaped Markdown table and the bar plot.
 
 The table follows the paper's detailed results table: rows grouped by embodiment, the spec's task
-text, each score with its trial count in parentheses. Averages follow the paper's arithmetic: an
-embodiment's score is pooled over all its trials, and the overall average is the mean of the
-embodiment scores (this reproduces the paper's 0.68 / 0.51 / 0.73). A second average leaves out
-``spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE`` (Go1), as the paper's best-prior-method average does.
+text, each score with its trial count in parentheses. Beside the policy's column stand the
+reference policies' (``REFERENCE_POLICIES``: random, the two blind floors, the expert) on the same
+protocol, read from the board's rows (``leaderboard/board.csv``), so every table says how far a
+score lies above what needs no perception and below what the task allows.
+
+Averages follow the paper's arithmetic: an embodiment's score is pooled over all its trials, and
+the overall average is the mean of the embodiment scores (this reproduces the paper's 0.68 / 0.51
+/ 0.73). A second average leaves out ``spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE`` (Go1), as the
+paper's best-prior-method average does.
 """
 
 from __future__ import annotations
@@ -26,6 +31,9 @@ from crossformer_bench.spec import (
     SUCCESS,
     EnvSpec,
 )
+
+# The reference policies every results table shows beside the policy evaluated, in column order.
+REFERENCE_POLICIES = ("random", "mean-action", "replay", "expert")
 
 METRIC_NOTES = {
     SUCCESS: "success rate",
@@ -114,17 +122,48 @@ def overall_average(
     return Average(label, score, sum(a.trials for a in groups))
 
 
+@dataclass(frozen=True)
+class Reference:
+    """A reference policy's score on one env, from a board row."""
+
+    score: float
+    trials: int
+    benchmark_version: str
+
+
+def reference_scores(
+    board_rows: Iterable[dict[str, Any]], protocol: str
+) -> dict[str, dict[str, Reference]]:
+    """The board's rows of the reference policies (no checkpoint) on ``protocol``, as
+    ``{policy: {env_id: Reference}}`` in ``REFERENCE_POLICIES`` order."""
+    out: dict[str, dict[str, Reference]] = {p: {} for p in REFERENCE_POLICIES}
+    for row in board_rows:
+        if row["policy"] in out and row["protocol"] == protocol and not row["checkpoint"]:
+            out[row["policy"]][row["env_id"]] = Reference(
+                float(row["score"]), int(row["trials"]), str(row["benchmark_version"])
+            )
+    return {p: by_env for p, by_env in out.items() if by_env}
+
+
 def _task_text(spec: EnvSpec) -> str:
     return spec.task[:1].upper() + spec.task[1:]
 
 
 def render_markdown(
-    results: Sequence[TaskResult], config: RunConfig, missing: Sequence[str] = ()
+    results: Sequence[TaskResult],
+    config: RunConfig,
+    missing: Sequence[str] = (),
+    references: dict[str, dict[str, Reference]] | None = None,
+    reference_note: str = "",
 ) -> str:
-    """The results table with a header naming the run and notes on metrics, failures and gaps."""
+    """The results table with a header naming the run, the reference policies' columns
+    (``reference_scores``; ``reference_note`` says why there are none) and notes on metrics,
+    failures and gaps."""
     proto = get_protocol(config.protocol)
     with_ci = proto.confidence is not None
     ci_head = f" {proto.confidence:.0%} CI |" if with_ci else ""
+    refs = {p: r for p, r in (references or {}).items() if p != config.policy}
+    ref_head = "".join(f" {p} |" for p in refs)
     lines = [
         f"# {config.policy}: {proto.name} protocol",
         "",
@@ -133,22 +172,30 @@ def render_markdown(
         + f"; protocol `{proto.name}` ({proto.description}); image size {config.image_size}; "
         f"crossformer-bench {config.benchmark_version}.",
         "",
-        f"| Embodiment | Task | {config.policy} |{ci_head}",
-        "| --- | --- | --- |" + (" --- |" if with_ci else ""),
+        f"| Embodiment | Task | {config.policy} |{ci_head}{ref_head}",
+        "| --- | --- | --- |" + (" --- |" if with_ci else "") + " --- |" * len(refs),
     ]
 
     def row(
-        first: str, second: str, score: float, trials: int, ci: tuple[float, float] | None = None
+        first: str,
+        second: str,
+        score: float,
+        trials: int,
+        ci: tuple[float, float] | None = None,
+        env_id: str | None = None,
     ) -> str:
         ci_cell = (f" [{ci[0]:.2f}, {ci[1]:.2f}] |" if ci else " |") if with_ci else ""
-        return f"| {first} | {second} | {score:.2f} ({trials}) |{ci_cell}"
+        ref_cells = ""
+        for by_env in refs.values():
+            ref = by_env.get(env_id) if env_id else None
+            ref_cells += f" {ref.score:.2f} ({ref.trials}) |" if ref else " |"
+        return f"| {first} | {second} | {score:.2f} ({trials}) |{ci_cell}{ref_cells}"
 
     averages = embodiment_averages(results)
     for embodiment, group in _by_embodiment(results).items():
         for i, r in enumerate(group):
-            lines.append(
-                row(embodiment if i == 0 else "", _task_text(r.spec), r.score, r.trials, r.ci)
-            )
+            first = embodiment if i == 0 else ""
+            lines.append(row(first, _task_text(r.spec), r.score, r.trials, r.ci, r.spec.id))
         if len(group) > 1:
             a = averages[embodiment]
             lines.append(row("", f"*{a.label}*", a.score, a.trials))
@@ -182,6 +229,23 @@ def render_markdown(
                 f"{r.spec.id}: actions clipped to the action space on {r.clipped_steps} of "
                 f"{r.steps} steps."
             )
+    if refs:
+        versions = sorted(
+            {x.benchmark_version for by_env in refs.values() for x in by_env.values()}
+        )
+        notes.append(
+            f"Reference columns ({', '.join(refs)}): their rows on the board "
+            f"(`leaderboard/board.csv`) under the {proto.name} protocol, crossformer-bench "
+            f"{', '.join(versions)}; a blank cell: no row for that task. `mean-action` and "
+            "`replay` never look at the observation: a score near theirs measures no perception."
+        )
+        if versions != [config.benchmark_version]:
+            notes.append(
+                f"The reference rows were run on another crossformer-bench version than this "
+                f"run ({config.benchmark_version}): compare with care."
+            )
+    elif reference_note:
+        notes.append(reference_note)
     if missing:
         notes.append("Not evaluated (env not built yet): " + ", ".join(missing) + ".")
     lines += [""] + [f"- {n}" for n in notes]

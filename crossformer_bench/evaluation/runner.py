@@ -26,7 +26,7 @@ from crossformer_bench import __version__
 from crossformer_bench.evaluation.protocol import Protocol, get_protocol
 from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.parallel import run_in_processes
-from crossformer_bench.policies import ChunkExecutor, make_policy
+from crossformer_bench.policies import ChunkExecutor, PolicyUnavailable, make_policy
 from crossformer_bench.spec import EnvSpec
 
 EPISODES_FILE = "episodes.jsonl"
@@ -61,6 +61,7 @@ class RunConfig:
     checkpoint: str | None = None
     image_size: int = 128
     benchmark_version: str = __version__
+    url: str | None = None  # the server of a remote policy
 
 
 @dataclass(frozen=True)
@@ -264,6 +265,8 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
             )
         env = gym.make(spec.id, image_size=cfg.image_size)
         kwargs = {"checkpoint": cfg.checkpoint} if cfg.checkpoint else {}
+        if cfg.url:
+            kwargs["url"] = cfg.url
         policy = make_policy(cfg.policy, env, **kwargs)
         cache[spec.id] = (env, ChunkExecutor(policy, **policy.chunk_execution()))
     env, executor = cache[spec.id]
@@ -271,9 +274,13 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
     obs, info = env.reset(seed=job.seed)
     executor.reset(info["task"], seed=job.seed)
     recorder = _recorder(job, info) if job.record else None
-    steps, terminated, truncated = 0, False, False
+    steps, terminated, truncated, error = 0, False, False, None
     while not (terminated or truncated):
-        action = executor(obs)
+        try:
+            action = executor(obs)
+        except PolicyUnavailable as e:  # a remote policy gone: the episode fails, the run goes on
+            error, info = str(e), {"is_success": False, "score": 0.0}
+            break
         if recorder:
             recorder.step(steps, obs, action, info)
         obs, _, terminated, truncated, info = env.step(action)
@@ -282,6 +289,7 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         recorder.step(steps, obs, None, info)
         recorder.close()
     partial = info.get("partial_success")
+    extra = {} if error is None else {"error": error}
     return {
         "env_id": spec.id,
         "seed": job.seed,
@@ -295,6 +303,7 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         "diverged": info.get("diverged"),
         "clipped_steps": executor.clipped,
         "metrics": _jsonable(info.get("episode_metrics", {})),
+        **extra,
     }
 
 

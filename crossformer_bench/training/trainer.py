@@ -92,6 +92,23 @@ class TrainConfig:
         return d
 
 
+def single_dataset_run(
+    out: str | Path, data: str | Path, dataset: str, config: str, steps: int
+) -> TrainConfig:
+    """A short seeded run on one dataset alone (``single:<dataset>``), as the bench scripts that
+    measure what a small policy learns in a few CPU minutes train it."""
+    return TrainConfig(
+        out=str(out),
+        data=str(data),
+        mixture=f"single:{dataset}",
+        config=config,
+        steps=steps,
+        warmup=min(500, steps // 10),
+        val_every=max(1, steps // 6),
+        seed=0,
+    )
+
+
 def lr_lambda(warmup: int):
     """Linear warmup to 1, then ``sqrt(warmup / step)`` (the paper's reciprocal square root)."""
 

@@ -40,9 +40,22 @@ def policy_sha256(directory: Path = EXPERT_DIR) -> str:
 
 
 class ExpertReference:
-    """The expert's cumulative reward from one start state, after 1, 2, ... steps."""
+    """The expert's cumulative reward from one start state, after 1, 2, ... steps, on an env of
+    class ``env_cls`` (the flat row's or the robust row's) with the expert of ``weights_dir``."""
 
-    def __init__(self, seed: int | None, snapshot: dict, curve=(), total: float | None = None):
+    def __init__(
+        self,
+        seed: int | None,
+        snapshot: dict,
+        curve=(),
+        total: float | None = None,
+        env_cls=None,
+        weights_dir: Path = EXPERT_DIR,
+    ):
+        if env_cls is None:
+            from crossformer_bench.envs.go1.walk import Go1WalkEnv as env_cls
+        self.env_cls = env_cls
+        self.weights_dir = Path(weights_dir)
         self.seed = seed
         self.snapshot = snapshot
         self.curve: list[float] = list(curve)
@@ -64,16 +77,16 @@ class ExpertReference:
         return self.curve[min(steps, len(self.curve)) - 1]
 
     def _start(self) -> None:
-        from crossformer_bench.envs.go1.walk import Go1WalkEnv
+        from crossformer_bench.envs.go1.expert import Go1Expert
 
-        env = Go1WalkEnv(expert_reference=False)
+        env = self.env_cls(expert_reference=False)
         obs, _ = env.reset(seed=0 if self.seed is None else self.seed)
         if self.seed is None:
             obs = env.restore_snapshot(self.snapshot)
         if env.state_digest() != self.snapshot["digest"]:
             raise RuntimeError("the expert's reference rollout did not reproduce the start state")
         self._env, self._obs = env, obs
-        self._expert = env.make_expert(noise=0.0)
+        self._expert = Go1Expert(env, noise=0.0, weights_dir=self.weights_dir)
         self._cum = 0.0
         self.curve = []  # a shipped prefix is recomputed (identically) from the start
 
@@ -99,42 +112,47 @@ class ExpertReference:
             self._env = None
 
 
-_cache: OrderedDict[str, ExpertReference] = OrderedDict()
-_shipped: dict | None = None
+_cache: OrderedDict[tuple[str, str], ExpertReference] = OrderedDict()
+_shipped: dict[Path, dict] = {}
 
 
-def _load_shipped(directory: Path = EXPERT_DIR) -> dict:
-    """Shipped entries by start digest; empty (with a warning) when they do not apply."""
-    global _shipped
-    if _shipped is not None:
-        return _shipped
-    _shipped = {}
-    path = Path(directory) / REFERENCE_FILE
+def _load_shipped(directory: Path = EXPERT_DIR, env_cls=None) -> dict:
+    """Shipped entries of ``directory`` by start digest; empty (with a warning) when they do not
+    apply to ``env_cls`` (default: the flat row's env)."""
+    if env_cls is None:
+        from crossformer_bench.envs.go1.walk import Go1WalkEnv as env_cls
+    directory = Path(directory).resolve()
+    if directory in _shipped:
+        return _shipped[directory]
+    entries = _shipped[directory] = {}
+    path = directory / REFERENCE_FILE
     if not path.exists():
-        return _shipped
+        return entries
     from crossformer_bench.envs.go1.walk import REWARD_VERSION
 
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError) as e:
         warnings.warn(f"ignoring {path}: {e}", stacklevel=2)
-        return _shipped
-    if data.get("reward_version") != REWARD_VERSION or data.get("policy_sha256") != policy_sha256(
-        directory
+        return entries
+    if (
+        data.get("reward_version") != REWARD_VERSION
+        or data.get("env_id", ENV_ID) != env_cls.env_id
+        or data.get("policy_sha256") != policy_sha256(directory)
     ):
         warnings.warn(
-            f"ignoring {path}: made for another reward version or policy file; the expert's "
-            "reference is recomputed per seed",
+            f"ignoring {path}: made for another env, reward version or policy file; the "
+            "expert's reference is recomputed per seed",
             stacklevel=2,
         )
-        return _shipped
+        return entries
     for seed, entry in data["seeds"].items():
         curve = ()
         if "cumulative_f64_b64" in entry:
             curve = np.frombuffer(base64.b64decode(entry["cumulative_f64_b64"]), "<f8").tolist()
             # Bit-exact only where this machine reproduces the expert's floats (BLAS kernels,
             # MuJoCo builds differ): check the first steps, else roll out here instead.
-            check = expert_rollout(int(seed), SELF_CHECK_STEPS)
+            check = expert_rollout(int(seed), SELF_CHECK_STEPS, directory, env_cls)
             if check["start_digest"] != entry["start_digest"] or (
                 check["curve"] != curve[:SELF_CHECK_STEPS]
             ):
@@ -144,19 +162,25 @@ def _load_shipped(directory: Path = EXPERT_DIR) -> dict:
                     stacklevel=2,
                 )
                 continue
-        _shipped[entry["start_digest"]] = {"curve": curve, "total": entry.get("total")}
-    return _shipped
+        entries[entry["start_digest"]] = {"curve": curve, "total": entry.get("total")}
+    return entries
 
 
 def reference_for(env) -> ExpertReference:
     """The expert reference of ``env``'s current episode (shipped, cached or rolled out)."""
     snap = env.start_snapshot
-    key = snap["digest"]
+    key = (env.env_id, snap["digest"])
     ref = _cache.get(key)
     if ref is None:
-        shipped = _load_shipped().get(key, {})
+        env_cls = type(env)
+        shipped = _load_shipped(env.expert_dir, env_cls).get(snap["digest"], {})
         ref = ExpertReference(
-            env.episode_seed, snap, shipped.get("curve", ()), shipped.get("total")
+            env.episode_seed,
+            snap,
+            shipped.get("curve", ()),
+            shipped.get("total"),
+            env_cls,
+            env.expert_dir,
         )
         _cache[key] = ref
         while len(_cache) > _CACHE_SIZE:
@@ -165,13 +189,16 @@ def reference_for(env) -> ExpertReference:
     return ref
 
 
-def expert_rollout(seed: int, steps: int = HORIZON, weights_dir: Path | str = EXPERT_DIR) -> dict:
-    """Roll the expert whose weights are in ``weights_dir`` out on ``seed`` for ``steps`` steps:
-    digest, cumulative curve, metrics."""
+def expert_rollout(
+    seed: int, steps: int = HORIZON, weights_dir: Path | str = EXPERT_DIR, env_cls=None
+) -> dict:
+    """Roll the expert whose weights are in ``weights_dir`` out on ``seed`` for ``steps`` steps
+    of an ``env_cls`` env (default: the flat row's): digest, cumulative curve, metrics."""
     from crossformer_bench.envs.go1.expert import Go1Expert
-    from crossformer_bench.envs.go1.walk import Go1WalkEnv
 
-    env = Go1WalkEnv(expert_reference=False)
+    if env_cls is None:
+        from crossformer_bench.envs.go1.walk import Go1WalkEnv as env_cls
+    env = env_cls(expert_reference=False)
     expert = Go1Expert(env, noise=0.0, weights_dir=weights_dir)
     obs, _ = env.reset(seed=seed)
     digest = env.state_digest()
@@ -194,17 +221,18 @@ def write_reference(
     seeds: Iterable[int] = (0,),
     curves_for=(0,),
     workers: int = 1,
+    env_cls=None,
 ) -> Path:
-    """Roll the expert of ``directory`` out on ``seeds`` (full runs, in ``workers`` processes)
-    and write ``reference.json`` there; the cumulative curve is kept for the seeds in
-    ``curves_for``."""
-    from crossformer_bench.envs.go1.walk import REWARD_VERSION
+    """Roll the expert of ``directory`` out on ``seeds`` of ``env_cls`` (default: the flat row's
+    env; full runs, in ``workers`` processes) and write ``reference.json`` there; the cumulative
+    curve is kept for the seeds in ``curves_for``."""
+    from crossformer_bench.envs.go1.walk import REWARD_VERSION, Go1WalkEnv
 
-    global _shipped
+    env_cls = env_cls or Go1WalkEnv
     directory = Path(directory)
     out = {
         "format": FORMAT,
-        "env_id": ENV_ID,
+        "env_id": env_cls.env_id,
         "reward_version": REWARD_VERSION,
         "policy_sha256": policy_sha256(directory),
         "horizon": HORIZON,
@@ -214,11 +242,11 @@ def write_reference(
     if workers > 1:
         import multiprocessing
 
-        rollout = functools.partial(expert_rollout, weights_dir=directory)
+        rollout = functools.partial(expert_rollout, weights_dir=directory, env_cls=env_cls)
         with multiprocessing.get_context("fork").Pool(workers) as pool:
             rollouts = pool.map(rollout, seeds)
     else:
-        rollouts = [expert_rollout(seed, weights_dir=directory) for seed in seeds]
+        rollouts = [expert_rollout(seed, weights_dir=directory, env_cls=env_cls) for seed in seeds]
     for seed, r in zip(seeds, rollouts, strict=True):
         entry = {
             "start_digest": r["start_digest"],
@@ -241,6 +269,6 @@ def write_reference(
     tmp = path.with_suffix(".tmp")
     tmp.write_text(json.dumps(out))
     tmp.replace(path)
-    _shipped = None
+    _shipped.clear()
     _cache.clear()
     return path

@@ -17,10 +17,13 @@ expert's reference rewards (``reference.py``).
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import shutil
 import time
+import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +39,7 @@ from crossformer_bench.envs.go1.expert import (
     to_joint_targets,
 )
 from crossformer_bench.envs.go1.walk import Go1WalkEnv
+from crossformer_bench.envs.go1.walk_robust import Go1WalkRobustEnv
 from crossformer_bench.spec import PROPRIO_QUADRUPED
 
 TRAIN_EPISODE_STEPS = 1000
@@ -55,6 +59,27 @@ CSV_FIELDS = (
 )
 
 
+@dataclass(frozen=True)
+class ExpertRecipe:
+    """What ``train-expert NAME`` trains: on which env, into which run folder, shipped where,
+    starting from which shipped expert (``None``: from scratch)."""
+
+    env_cls: type[Go1WalkEnv]
+    run: str
+    init_from: Path | None = None
+
+    @property
+    def dest(self) -> Path:
+        return self.env_cls.expert_dir
+
+
+RECIPES = {
+    "go1": ExpertRecipe(Go1WalkEnv, "runs/go1_expert"),
+    # The robust row's expert: the flat expert trained further under the perturbations.
+    "go1-robust": ExpertRecipe(Go1WalkRobustEnv, "runs/go1_robust_expert", EXPERT_DIR),
+}
+
+
 class TrainingEnv(gym.Wrapper):
     """``Go1WalkEnv`` as PPO sees it: a flat 55-D observation and a [-1, 1]^12 action."""
 
@@ -72,10 +97,10 @@ class TrainingEnv(gym.Wrapper):
         return policy_input(obs[PROPRIO_QUADRUPED]), reward, terminated, truncated, {}
 
 
-def make_training_env(seed: int) -> gym.Env:
+def make_training_env(seed: int, env_cls: type[Go1WalkEnv] = Go1WalkEnv) -> gym.Env:
     from stable_baselines3.common.monitor import Monitor
 
-    env = TrainingEnv(Go1WalkEnv(expert_reference=False))
+    env = TrainingEnv(env_cls(expert_reference=False))
     env = gym.wrappers.TimeLimit(env, TRAIN_EPISODE_STEPS)
     env = Monitor(env)
     env.reset(seed=seed)
@@ -104,9 +129,14 @@ def weights_from_model(model, venv) -> ExpertWeights:
     )
 
 
-def evaluate_gait(weights: ExpertWeights, steps: int = EVAL_STEPS, seed: int = EVAL_SEED) -> dict:
+def evaluate_gait(
+    weights: ExpertWeights,
+    steps: int = EVAL_STEPS,
+    seed: int = EVAL_SEED,
+    env_cls: type[Go1WalkEnv] = Go1WalkEnv,
+) -> dict:
     """A deterministic rollout of the expert: reward, speed, mean |pitch|, heading error, fall."""
-    env = Go1WalkEnv(expert_reference=False)
+    env = env_cls(expert_reference=False)
     obs, _ = env.reset(seed=seed)
     reward, pitch, herr, fell = 0.0, [], [], False
     for _ in range(steps):
@@ -212,23 +242,28 @@ def plot_learning_curve(
 
 def train(
     minutes: float = 20.0,
-    out: Path | str = "runs/go1_expert",
+    out: Path | str | None = None,
     resume: bool = False,
     n_envs: int = 8,
     seed: int = 0,
     checkpoint_minutes: float = 2.0,
     progress: bool = True,
+    recipe: str = "go1",
 ) -> Path:
-    """Train for ``minutes`` of wall time (on top of a resumed run's); return ``out``."""
+    """Train ``RECIPES[recipe]`` for ``minutes`` of wall time (on top of a resumed run's) into
+    ``out`` (default: the recipe's run folder); return ``out``."""
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     torch.set_num_threads(1)
-    out = Path(out)
+    rec = RECIPES[recipe]
+    out = Path(out or rec.run)
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
-    venv = DummyVecEnv([lambda i=i: make_training_env(seed * 1000 + i) for i in range(n_envs)])
+    venv = DummyVecEnv(
+        [lambda i=i: make_training_env(seed * 1000 + i, rec.env_cls) for i in range(n_envs)]
+    )
     venv = VecNormalize(venv, norm_obs=True, norm_reward=True, clip_obs=10.0, gamma=0.99)
     latest = out / "latest.zip"
     if resume and latest.exists():
@@ -259,6 +294,8 @@ def train(
             device="cpu",
             verbose=0,
         )
+        if rec.init_from is not None:
+            init_from_expert(model, venv, rec.init_from)
         wall0 = 0.0
         with (out / "learning_curve.csv").open("w", newline="") as f:
             csv.writer(f).writerow(CSV_FIELDS)
@@ -310,7 +347,7 @@ def train(
             self.model.save(out / "checkpoints" / f"step_{self.num_timesteps}.zip")
             self.model.save(latest)
             save_vecnormalize(venv, out / "vecnormalize.json")
-            ev = evaluate_gait(weights_from_model(self.model, venv))
+            ev = evaluate_gait(weights_from_model(self.model, venv), env_cls=rec.env_cls)
             plot_learning_curve(out / "learning_curve.csv", out / "learning_curve.png")
             return ev
 
@@ -339,14 +376,34 @@ def _last_wall(csv_path: Path) -> float:
         return 0.0
 
 
+def init_from_expert(model, venv, directory: Path) -> None:
+    """Start ``model`` from the shipped expert in ``directory``: its policy tensors (read with
+    ``weights_only``, never unpickled) and its observation statistics."""
+    import torch
+
+    with zipfile.ZipFile(Path(directory) / "policy.zip") as zf:
+        raw = zf.read("policy.pth")
+    state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
+    model.policy.load_state_dict(state)
+    norm = json.loads((Path(directory) / "obs_norm.json").read_text())
+    venv.obs_rms.mean = np.asarray(norm["mean"], dtype=np.float64)
+    venv.obs_rms.var = np.asarray(norm["var"], dtype=np.float64)
+    venv.obs_rms.count = 1e6  # the expert's statistics move slowly under the new data
+
+
 def ship(
-    run: Path | str = "runs/go1_expert", dest: Path | str = EXPERT_DIR, seeds=(0,), workers=1
+    run: Path | str | None = None,
+    dest: Path | str | None = None,
+    seeds=(0,),
+    workers=1,
+    recipe: str = "go1",
 ) -> Path:
-    """Copy a run's policy, its observation statistics and learning curve into ``dest`` and
-    record the expert's reference rewards on ``seeds``."""
+    """Copy a run's policy, its observation statistics and learning curve into ``dest`` (default:
+    the recipe's expert folder) and record the expert's reference rewards on ``seeds``."""
     from crossformer_bench.envs.go1.reference import write_reference
 
-    run, dest = Path(run), Path(dest)
+    rec = RECIPES[recipe]
+    run, dest = Path(run or rec.run), Path(dest or rec.dest)
     dest.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(run / "latest.zip", dest / "policy.zip")
     vn = json.loads((run / "vecnormalize.json").read_text())
@@ -361,5 +418,5 @@ def ship(
     for name in ("learning_curve.csv", "learning_curve.png"):
         if (run / name).exists():
             shutil.copyfile(run / name, dest / name)
-    write_reference(dest, seeds, workers=workers)
+    write_reference(dest, seeds, workers=workers, env_cls=rec.env_cls)
     return dest

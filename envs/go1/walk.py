@@ -13,6 +13,7 @@ from gymnasium import spaces
 
 from crossformer_bench.envs.base import Evaluation, MujocoTaskEnv, angle_wrap, quat_yaw
 from crossformer_bench.envs.go1 import robot
+from crossformer_bench.envs.go1.expert import EXPERT_DIR
 from crossformer_bench.spec import LANGUAGE_INSTRUCTION, PROPRIO_QUADRUPED
 
 XML_PATH = Path(__file__).parent / "xmls" / "go1.xml"
@@ -262,13 +263,13 @@ class Go1WalkEnv(MujocoTaskEnv):
         render_size: tuple[int, int] | int | None = None,
         expert_reference: bool = True,
     ):
-        model = mujoco.MjModel.from_xml_path(str(XML_PATH))
+        model = self._build_model()
         m = model
         self._qpos_idx = np.array([m.jnt_qposadr[m.joint(j).id] for j in robot.JOINT_NAMES])
         self._qvel_idx = np.array([m.jnt_dofadr[m.joint(j).id] for j in robot.JOINT_NAMES])
         self._act_idx = np.array([m.actuator(a).id for a in robot.ACTUATOR_NAMES])
         self._trunk = m.body("trunk").id
-        self._floor = m.geom("floor").id
+        self._ground = np.array([m.geom(g).id for g in self.ground_geoms])
         self._foot_geoms = np.array([m.geom(g).id for g in robot.FOOT_GEOMS])
         self._fall_geoms = np.array([m.geom(g).id for g in FALL_GEOMS])
         self._gyro = slice(m.sensor_adr[m.sensor("gyro").id], m.sensor_adr[m.sensor("gyro").id] + 3)
@@ -278,6 +279,21 @@ class Go1WalkEnv(MujocoTaskEnv):
         self._reference = None
         self._seed: int | None = None
         super().__init__(model, image_size, render_mode, render_size)
+
+    ground_geoms: tuple[str, ...] = ("floor",)  # what the feet stand on and a fall touches
+    expert_dir: Path = EXPERT_DIR  # the RL expert's weights and reference rewards
+
+    def _build_model(self) -> mujoco.MjModel:
+        return mujoco.MjModel.from_xml_path(str(XML_PATH))
+
+    def ground_height(self, x: float, y: float) -> float:
+        """Height of the ground under (x, y): flat here."""
+        return 0.0
+
+    def base_height(self) -> float:
+        """The trunk centre's height above the ground under it (m)."""
+        q = self.data.qpos
+        return float(q[2] - self.ground_height(q[0], q[1]))
 
     # ----- spaces ----------------------------------------------------------------------------
     def camera_names(self) -> dict[str, str]:
@@ -342,7 +358,7 @@ class Go1WalkEnv(MujocoTaskEnv):
         self.heading = float(rng.uniform(-math.pi, math.pi))
         yaw = self.heading + float(rng.uniform(-0.1, 0.1))
         q = robot.STANDING_POSE + rng.uniform(-0.05, 0.05, size=12)
-        d.qpos[:3] = (0.0, 0.0, robot.STANDING_HEIGHT + 0.02)
+        d.qpos[:3] = (0.0, 0.0, robot.STANDING_HEIGHT + 0.02 + self.ground_height(0.0, 0.0))
         d.qpos[3:7] = (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
         d.qpos[self._qpos_idx] = q
         d.ctrl[self._act_idx] = robot.STANDING_POSE
@@ -388,21 +404,22 @@ class Go1WalkEnv(MujocoTaskEnv):
         return 2.0 * math.pi * GAIT_HZ * self._steps * self.dt
 
     def foot_contacts(self) -> np.ndarray:
-        """1.0 for each foot (FR, FL, RR, RL) touching the floor."""
+        """1.0 for each foot (FR, FL, RR, RL) touching the ground."""
         pairs = self.data.contact.geom[: self.data.ncon]
-        other = np.where(pairs[:, 0] == self._floor, pairs[:, 1], pairs[:, 0])
-        on_floor = other[(pairs == self._floor).any(axis=1)]
-        return np.isin(self._foot_geoms, on_floor).astype(np.float64)
+        ground = np.isin(pairs, self._ground)
+        other = np.where(ground[:, 0], pairs[:, 1], pairs[:, 0])
+        on_ground = other[ground.any(axis=1)]
+        return np.isin(self._foot_geoms, on_ground).astype(np.float64)
 
     def _fall_contact(self) -> bool:
         pairs = self.data.contact.geom[: self.data.ncon]
-        with_floor = (pairs == self._floor).any(axis=1)
-        return bool(np.isin(pairs[with_floor], self._fall_geoms).any())
+        with_ground = np.isin(pairs, self._ground).any(axis=1)
+        return bool(np.isin(pairs[with_ground], self._fall_geoms).any())
 
     def fallen(self) -> bool:
         g = self.projected_gravity()
         tilt = math.acos(max(-1.0, min(1.0, -g[2])))
-        return self.data.qpos[2] < FALL_HEIGHT or tilt > FALL_TILT or self._fall_contact()
+        return self.base_height() < FALL_HEIGHT or tilt > FALL_TILT or self._fall_contact()
 
     def forward_progress(self) -> float:
         """Distance travelled along the commanded heading since the start (m)."""
@@ -424,7 +441,7 @@ class Go1WalkEnv(MujocoTaskEnv):
                 d.qvel[self._qvel_idx],
                 self._action,
                 self.foot_contacts(),
-                (d.qpos[2], COMMAND_SPEED, math.sin(phase), math.cos(phase)),
+                (self.base_height(), COMMAND_SPEED, math.sin(phase), math.cos(phase)),
             ]
         )
         return np.clip(p, PROPRIO_LOW, PROPRIO_HIGH).astype(np.float32)
@@ -455,7 +472,7 @@ class Go1WalkEnv(MujocoTaskEnv):
             "gait": float(np.mean(self.foot_contacts() == want)),
             "alive": 1.0,
             "orientation": float(g[0] ** 2 + g[1] ** 2),
-            "base_height": float((d.qpos[2] - TARGET_HEIGHT) ** 2),
+            "base_height": float((self.base_height() - TARGET_HEIGHT) ** 2),
             "lin_vel_z": float(vz**2),
             "ang_vel_xy": float(wx**2 + wy**2),
             "hip_abduction": float(np.sum(d.qpos[self._qpos_idx[0::3]] ** 2)),
@@ -535,4 +552,4 @@ class Go1WalkEnv(MujocoTaskEnv):
         """The shipped PPO expert (``assets/go1_expert``), mapping observations to joint targets."""
         from crossformer_bench.envs.go1.expert import Go1Expert
 
-        return Go1Expert(self, noise=noise)
+        return Go1Expert(self, noise=noise, weights_dir=self.expert_dir)

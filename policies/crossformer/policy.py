@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from crossformer_bench import spec
-from crossformer_bench.data.datasets import dataset_name
+from crossformer_bench.data.datasets import dataset_name, row_dataset
 from crossformer_bench.policies.base import Policy
 from crossformer_bench.policies.checkpoint import (
     Checkpoint,
@@ -53,12 +53,13 @@ def load_model(path: str | Path, device: str = "cpu") -> tuple[Checkpoint, Cross
     return _MODELS[key]
 
 
-def stats_dataset(ckpt: Checkpoint, embodiment: str) -> str:
-    """The dataset whose statistics normalise ``embodiment``: its own, else the heaviest of the
-    checkpoint's datasets with the same head (ties in spec order)."""
-    own = dataset_name(embodiment)
-    if own in ckpt.stats:
-        return own
+def stats_dataset(ckpt: Checkpoint, row: spec.EnvSpec) -> str:
+    """The dataset whose statistics normalise the env ``row``: its own, else its embodiment's,
+    else the heaviest of the checkpoint's datasets with the same head (ties in spec order)."""
+    for own in (row_dataset(row), dataset_name(row.embodiment)):
+        if own in ckpt.stats:
+            return own
+    embodiment = row.embodiment
     head = spec.EMBODIMENTS[embodiment].head
     weights = ckpt.meta.get("mixture_weights", {})
     order = [dataset_name(e.name) for e in spec.EMBODIMENTS.values() if e.head == head]
@@ -94,7 +95,7 @@ class CrossFormerPolicy(Policy):
                     f"{row.id}: {cam} is {shape[0]}x{shape[1]} px but {checkpoint} was trained at "
                     f"{size} px; make the env with image_size={size}"
                 )
-        self.stats_from = stats_dataset(self.ckpt, row.embodiment)
+        self.stats_from = stats_dataset(self.ckpt, row)
         self.normalizer = Normalizer(self.ckpt.stats[self.stats_from])
         self._history: deque[dict[str, np.ndarray]] = deque(maxlen=self.config.window)
         self._task: dict[str, Any] = {}

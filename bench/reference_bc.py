@@ -1,0 +1,110 @@
+"""Headroom, measured: a small behaviour-cloning policy per row family, trained for about 20 CPU
+minutes on that family's data alone, scored on the family's evaluated rows.
+
+Usage: ``python bench/reference_bc.py --data data/crossformer_paper [--root runs/reference_bc]
+[--families widowx_sim franka_sim ...] [--steps 3000] [--trials 24] [--go1-trials 2]
+[--workers 2]``. For each family (a sim dataset of the generated ``--data`` folder) it trains the
+CrossFormer CPU config on that dataset alone (``single:<dataset>``, seed 0, ``--steps`` steps:
+about 20 minutes on 2 CPU cores) and evaluates the best checkpoint on its embodiment's evaluated
+rows (both Go1 rows for either Go1 family; for a navigation family also the zero-shot rows of its
+head: the Tello) under the extended protocol's first ``--trials`` seeds (Go1 rows:
+``--go1-trials`` 25-minute runs). Every stage resumes: rerun the same command after a stop.
+Prints one line per row (score with its 95% interval and trial count, next to the reference
+policies' rows on the board) and writes ``results.json`` under ``--root``. The aim (the headroom
+issue): no row at 1.0 after 20 minutes of CPU training, none at 0 for the expert.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from crossformer_bench import leaderboard, spec
+from crossformer_bench.data.datasets import DATASETS
+from crossformer_bench.evaluation import RunConfig, evaluate, reference_scores
+from crossformer_bench.evaluation.results import summarize
+from crossformer_bench.training.trainer import single_dataset_run, train
+
+FAMILIES = tuple(
+    name for name, ds in DATASETS.items() if any(spec.ENVS[i].evaluated for i in ds.env_ids)
+)
+
+
+def family_rows(family: str) -> list[spec.EnvSpec]:
+    """The evaluated rows a policy trained on ``family`` alone is scored on: its embodiment's
+    (so the Go1 families meet both Go1 rows) and the zero-shot rows of its head (the Tello)."""
+    ds = DATASETS[family]
+    return [
+        s
+        for s in spec.suite_env_specs("all")
+        if s.registered
+        and (
+            s.embodiment == ds.embodiment
+            or (spec.EMBODIMENTS[s.embodiment].zero_shot and s.head == ds.head)
+        )
+    ]
+
+
+def run_family(family: str, args) -> dict:
+    root = args.root / family
+    run = root / "run"
+    t0 = time.monotonic()
+    train(
+        single_dataset_run(run, args.data, family, args.config, args.steps),
+        resume=(run / "last").exists(),
+    )
+    train_s = time.monotonic() - t0
+    rows = {}
+    for row in family_rows(family):
+        trials = args.go1_trials if row.embodiment == "Go1" else args.trials
+        config = RunConfig(
+            "crossformer",
+            "extended",
+            trials=trials,
+            checkpoint=str(run / "best"),
+            image_size=args.image_size,
+        )
+        episodes = evaluate(
+            [row], config, root / "eval" / row.id.split("/")[-1], workers=args.workers
+        )
+        (r,) = summarize(episodes, [row], "extended")
+        rows[row.id] = {"trials": r.trials, "score": r.score, "ci": r.ci}
+    return {"steps": args.steps, "train_s_this_run": round(train_s), "rows": rows}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=Path, default=Path("data/crossformer_paper"))
+    parser.add_argument("--root", type=Path, default=Path("runs/reference_bc"))
+    parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--trials", type=int, default=24)
+    parser.add_argument("--go1-trials", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument(
+        "--config", default="cpu", help="model config (`crossformer-bench configs`)"
+    )
+    parser.add_argument("--image-size", type=int, default=64, help="the config's image size")
+    args = parser.parse_args()
+    results = {f: run_family(f, args) for f in args.families}
+    args.root.mkdir(parents=True, exist_ok=True)
+    (args.root / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    refs = reference_scores(leaderboard.read_board(), "extended")
+    print(f"\nreference BC: CrossFormer {args.config} config, {args.steps} steps a family")
+    print("| row | family | BC score [95% CI] (trials) | " + " | ".join(refs) + " |")
+    print("| --- | --- | --- |" + " --- |" * len(refs))
+    for family, res in results.items():
+        for env_id, r in res["rows"].items():
+            ci = f" [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}]" if r["ci"] else ""
+            cells = [f"{refs[p][env_id].score:.2f}" if env_id in refs[p] else "" for p in refs]
+            print(
+                f"| {env_id} | {family} | {r['score']:.2f}{ci} ({r['trials']}) | "
+                + " | ".join(cells)
+                + " |"
+            )
+
+
+if __name__ == "__main__":
+    main()
