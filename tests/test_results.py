@@ -163,3 +163,12 @@ def test_no_reference_rows_says_so(hand_made):
     note = "No reference columns: the board has none."
     text = render_markdown(results, RunConfig("scripted", "paper", image_size=64), (), {}, note)
     assert "| Embodiment | Task | scripted |\n" in text and note in text
+
+
+def test_a_row_beside_the_papers_names_itself():
+    robust = ENVS["CrossFormer/Go1-WalkRobust-v0"]
+    eps = _episodes(GO1, [0.8]) + _episodes(robust.id, [0.5])
+    results = summarize(eps, [ENVS[GO1], robust], "paper")
+    text = render_markdown(results, RunConfig("scripted", "paper", image_size=64))
+    assert "| Walk forward (Go1-WalkRobust-v0) | 0.50 (1) |" in text
+    assert "| Go1 | Walk forward | 0.80 (1) |" in text

@@ -146,7 +146,9 @@ def reference_scores(
 
 
 def _task_text(spec: EnvSpec) -> str:
-    return spec.task[:1].upper() + spec.task[1:]
+    """The task as the paper's table words it; a row added beside the paper's says which it is."""
+    text = spec.task[:1].upper() + spec.task[1:]
+    return f"{text} ({spec.id.split('/')[-1]})" if spec.beside_paper else text
 
 
 def render_markdown(
