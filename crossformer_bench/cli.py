@@ -739,12 +739,17 @@ def leaderboard_add_cmd(
     ] = False,
 ) -> None:
     """Validate a submission and add its rows to the board (refused files leave it unchanged)."""
+    n = _add_to_board(file, board, replace)
+    console.print(f"added {n} rows from {file} to {board / leaderboard.BOARD_FILE}")
+
+
+def _add_to_board(file: Path, board: Path, replace: bool) -> int:
+    """``leaderboard.add``; a refusal is printed and exits 1."""
     try:
-        n = leaderboard.add(file, board, ENVS, replace=replace)
+        return leaderboard.add(file, board, ENVS, replace=replace)
     except leaderboard.SubmissionError as e:
         err_console.print(f"[red]refused:[/] {e}", highlight=False, soft_wrap=True)
         raise typer.Exit(1) from None
-    console.print(f"added {n} rows from {file} to {board / leaderboard.BOARD_FILE}")
 
 
 @app.command("serve")
@@ -797,11 +802,7 @@ def references_cmd(
         evaluate_cmd(
             policy=policy, suite=[suite], protocol=protocol, out=out, workers=workers, name=name
         )
-        try:
-            n = leaderboard.add(out / "submission.csv", board, ENVS, replace=True)
-        except leaderboard.SubmissionError as e:
-            err_console.print(f"[red]refused:[/] {e}", highlight=False, soft_wrap=True)
-            raise typer.Exit(1) from None
+        n = _add_to_board(out / "submission.csv", board, replace=True)
         console.print(f"{policy}: {n} rows on {board / leaderboard.BOARD_FILE}")
 
 

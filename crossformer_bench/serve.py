@@ -31,13 +31,11 @@ from websockets.sync.server import Server, ServerConnection, serve
 
 from crossformer_bench import __version__
 from crossformer_bench.spec import ENVS
-from crossformer_bench.wire import WireError, packb, unpackb
+from crossformer_bench.wire import CONTROL, MAX_MESSAGE, WireError, packb, unpackb
 
 log = logging.getLogger(__name__)
 
-CONTROL = "crossformer_bench"  # the request's field for what the server needs beyond the obs
 PROTOCOL_VERSION = 1
-MAX_MESSAGE = 64 * 2**20  # bytes; an observation of every camera at 256 px is far below
 MIN_IMAGE, MAX_IMAGE = 8, 1024  # the image sizes a client may ask the server's env to render
 
 

@@ -20,6 +20,8 @@ import msgpack
 import numpy as np
 
 NUMERIC_KINDS = "biuf"  # bool, signed and unsigned integers, floats
+CONTROL = "crossformer_bench"  # a request's map of what the server needs beyond the observation
+MAX_MESSAGE = 64 * 2**20  # bytes; an observation of every camera at 256 px is far below
 ARRAY_KEY, SCALAR_KEY = b"__ndarray__", b"__npgeneric__"
 
 

@@ -23,10 +23,50 @@ from websockets.sync.client import ClientConnection, connect
 
 from crossformer_bench.policies.base import Policy, PolicyUnavailable
 from crossformer_bench.spec import LANGUAGE_INSTRUCTION
-from crossformer_bench.wire import WireError, packb, unpackb
+from crossformer_bench.wire import CONTROL, MAX_MESSAGE, WireError, packb, unpackb
 
-CONTROL = "crossformer_bench"
-MAX_MESSAGE = 64 * 2**20
+
+def _check_url(url: str) -> str:
+    if not str(url).startswith(("ws://", "wss://")):
+        raise ValueError(f"remote policy url must start with ws:// or wss://, got {url!r}")
+    return str(url)
+
+
+def _read(ws: ClientConnection, url: str, timeout: float) -> Any:
+    """The server's next message, decoded; ``PolicyUnavailable`` says why there is none."""
+    try:
+        message = ws.recv(timeout=timeout)
+    except TimeoutError:
+        raise PolicyUnavailable(
+            f"the policy server at {url} did not answer within {timeout:g} s"
+        ) from None
+    if isinstance(message, str):
+        raise PolicyUnavailable(f"the policy server at {url} refused: {message}")
+    try:
+        return unpackb(message)
+    except WireError as e:
+        raise PolicyUnavailable(f"the policy server at {url} sent garbage: {e}") from None
+
+
+def _open(stack: ExitStack, url: str, timeout: float) -> tuple[ClientConnection, dict]:
+    """Connect to ``url`` (the connection held by ``stack``) and read the metadata map a server
+    sends first; on any failure ``stack`` is closed and ``PolicyUnavailable`` says why."""
+    try:
+        ws = stack.enter_context(
+            connect(url, open_timeout=timeout, compression=None, max_size=MAX_MESSAGE)
+        )
+        metadata = _read(ws, url, timeout)
+        if not isinstance(metadata, dict):
+            raise PolicyUnavailable(f"{url} sent no metadata map on connect")
+    except (OSError, TimeoutError, InvalidURI, WebSocketException) as e:
+        stack.close()
+        raise PolicyUnavailable(
+            f"cannot reach the policy server at {url}: {type(e).__name__}: {e}"
+        ) from None
+    except PolicyUnavailable:
+        stack.close()
+        raise
+    return ws, metadata
 
 
 class RemotePolicy(Policy):
@@ -36,10 +76,8 @@ class RemotePolicy(Policy):
 
     def __init__(self, env: gym.Env, url: str, timeout: float = 30.0, retries: int = 3):
         super().__init__(env)
-        if not str(url).startswith(("ws://", "wss://")):
-            raise ValueError(f"remote policy url must start with ws:// or wss://, got {url!r}")
         u = env.unwrapped
-        self.url, self.timeout, self.retries = str(url), float(timeout), int(retries)
+        self.url, self.timeout, self.retries = _check_url(url), float(timeout), int(retries)
         self.env_id = u.task_spec.id
         self.image_size = int(u.image_size[0])
         self._dim = int(np.prod(self.action_space.shape))
@@ -52,40 +90,8 @@ class RemotePolicy(Policy):
 
     # ----- connection ------------------------------------------------------------------------
     def _connect(self) -> ClientConnection:
-        try:
-            ws = self._stack.enter_context(
-                connect(self.url, open_timeout=self.timeout, compression=None, max_size=MAX_MESSAGE)
-            )
-            metadata = self._read(ws)
-        except (OSError, TimeoutError, InvalidURI, WebSocketException) as e:
-            self._stack.close()
-            raise PolicyUnavailable(
-                f"cannot reach the policy server at {self.url}: {type(e).__name__}: {e}"
-            ) from None
-        if not isinstance(metadata, dict):
-            raise PolicyUnavailable(f"{self.url} sent no metadata map on connect")
-        self.metadata = metadata
+        ws, self.metadata = _open(self._stack, self.url, self.timeout)
         return ws
-
-    def _read(self, ws: ClientConnection) -> Any:
-        try:
-            message = ws.recv(timeout=self.timeout)
-        except TimeoutError:
-            raise PolicyUnavailable(
-                f"the policy server at {self.url} did not answer within {self.timeout:g} s"
-            ) from None
-        if isinstance(message, str):
-            raise PolicyUnavailable(f"the policy server at {self.url} refused: {message}")
-        try:
-            return unpackb(message)
-        except WireError as e:
-            raise PolicyUnavailable(f"the policy server at {self.url} sent garbage: {e}") from None
-
-    def server_metadata(self) -> dict[str, Any]:
-        """The server's metadata (connects if needed)."""
-        if self._ws is None:
-            self._ws = self._connect()
-        return dict(self.metadata or {})
 
     # ----- policy ----------------------------------------------------------------------------
     def reset(self, task: dict[str, Any], seed: int | None = None) -> None:
@@ -119,7 +125,7 @@ class RemotePolicy(Policy):
                 self._ws = self._connect()
             try:
                 self._ws.send(packb(self._request(observation, replay=attempt > 0)))
-                reply = self._read(self._ws)
+                reply = _read(self._ws, self.url, self.timeout)
                 break
             except (ConnectionClosed, OSError):
                 self._close_ws()
@@ -158,19 +164,5 @@ class RemotePolicy(Policy):
 
 def fetch_metadata(url: str, timeout: float = 10.0) -> dict[str, Any]:
     """Connect to ``url``, read the metadata a server sends on connect, disconnect."""
-    if not str(url).startswith(("ws://", "wss://")):
-        raise ValueError(f"remote policy url must start with ws:// or wss://, got {url!r}")
-    try:
-        with connect(url, open_timeout=timeout, compression=None, max_size=MAX_MESSAGE) as ws:
-            message = ws.recv(timeout=timeout)
-    except (OSError, TimeoutError, InvalidURI, WebSocketException) as e:
-        raise PolicyUnavailable(
-            f"cannot reach the policy server at {url}: {type(e).__name__}: {e}"
-        ) from None
-    try:
-        metadata = unpackb(message)
-    except WireError as e:
-        raise PolicyUnavailable(f"{url} sent no metadata map on connect ({e})") from None
-    if not isinstance(metadata, dict):
-        raise PolicyUnavailable(f"{url} sent no metadata map on connect")
-    return metadata
+    with ExitStack() as stack:
+        return _open(stack, _check_url(url), timeout)[1]

@@ -70,14 +70,15 @@ class ExpertWeights:
         return h
 
 
-def _read_policy_tensors(path: Path) -> dict[str, np.ndarray]:
+def read_policy_state(path: Path) -> dict:
+    """The torch tensors of a stable-baselines3 PPO ``.zip``'s ``policy.pth`` (read with
+    ``weights_only``: never unpickled code); ``ExpertWeightsError`` names a missing or bad file."""
     import torch
 
     try:
         with zipfile.ZipFile(path) as zf:
             raw = zf.read("policy.pth")
-        state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
-        return {k: v.detach().cpu().numpy().astype(np.float64) for k, v in state.items()}
+        return torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
     except FileNotFoundError:
         raise ExpertWeightsError(f"Go1 expert weights not found: {path}") from None
     except Exception as e:  # zipfile.BadZipFile, KeyError, torch's unpickling errors
@@ -86,6 +87,11 @@ def _read_policy_tensors(path: Path) -> dict[str, np.ndarray]:
             "(expected a stable-baselines3 PPO .zip holding policy.pth; retrain with "
             "`crossformer-bench train-expert go1` or restore the shipped file)"
         ) from e
+
+
+def _read_policy_tensors(path: Path) -> dict[str, np.ndarray]:
+    state = read_policy_state(path)
+    return {k: v.detach().cpu().numpy().astype(np.float64) for k, v in state.items()}
 
 
 def _read_obs_norm(path: Path) -> dict:

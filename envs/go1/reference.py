@@ -39,6 +39,15 @@ def policy_sha256(directory: Path = EXPERT_DIR) -> str:
     return hashlib.sha256((Path(directory) / "policy.zip").read_bytes()).hexdigest()
 
 
+def _env_class(env_cls):
+    """``env_cls``, or the flat row's env by default (imported late: walk.py imports this)."""
+    if env_cls is None:
+        from crossformer_bench.envs.go1.walk import Go1WalkEnv
+
+        return Go1WalkEnv
+    return env_cls
+
+
 class ExpertReference:
     """The expert's cumulative reward from one start state, after 1, 2, ... steps, on an env of
     class ``env_cls`` (the flat row's or the robust row's) with the expert of ``weights_dir``."""
@@ -52,9 +61,7 @@ class ExpertReference:
         env_cls=None,
         weights_dir: Path = EXPERT_DIR,
     ):
-        if env_cls is None:
-            from crossformer_bench.envs.go1.walk import Go1WalkEnv as env_cls
-        self.env_cls = env_cls
+        self.env_cls = _env_class(env_cls)
         self.weights_dir = Path(weights_dir)
         self.seed = seed
         self.snapshot = snapshot
@@ -119,8 +126,7 @@ _shipped: dict[Path, dict] = {}
 def _load_shipped(directory: Path = EXPERT_DIR, env_cls=None) -> dict:
     """Shipped entries of ``directory`` by start digest; empty (with a warning) when they do not
     apply to ``env_cls`` (default: the flat row's env)."""
-    if env_cls is None:
-        from crossformer_bench.envs.go1.walk import Go1WalkEnv as env_cls
+    env_cls = _env_class(env_cls)
     directory = Path(directory).resolve()
     if directory in _shipped:
         return _shipped[directory]
@@ -196,9 +202,7 @@ def expert_rollout(
     of an ``env_cls`` env (default: the flat row's): digest, cumulative curve, metrics."""
     from crossformer_bench.envs.go1.expert import Go1Expert
 
-    if env_cls is None:
-        from crossformer_bench.envs.go1.walk import Go1WalkEnv as env_cls
-    env = env_cls(expert_reference=False)
+    env = _env_class(env_cls)(expert_reference=False)
     expert = Go1Expert(env, noise=0.0, weights_dir=weights_dir)
     obs, _ = env.reset(seed=seed)
     digest = env.state_digest()
@@ -226,9 +230,9 @@ def write_reference(
     """Roll the expert of ``directory`` out on ``seeds`` of ``env_cls`` (default: the flat row's
     env; full runs, in ``workers`` processes) and write ``reference.json`` there; the cumulative
     curve is kept for the seeds in ``curves_for``."""
-    from crossformer_bench.envs.go1.walk import REWARD_VERSION, Go1WalkEnv
+    from crossformer_bench.envs.go1.walk import REWARD_VERSION
 
-    env_cls = env_cls or Go1WalkEnv
+    env_cls = _env_class(env_cls)
     directory = Path(directory)
     out = {
         "format": FORMAT,

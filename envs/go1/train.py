@@ -17,12 +17,10 @@ expert's reference rewards (``reference.py``).
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import shutil
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,6 +34,7 @@ from crossformer_bench.envs.go1.expert import (
     POLICY_OBS_DIM,
     ExpertWeights,
     policy_input,
+    read_policy_state,
     to_joint_targets,
 )
 from crossformer_bench.envs.go1.walk import Go1WalkEnv
@@ -379,12 +378,7 @@ def _last_wall(csv_path: Path) -> float:
 def init_from_expert(model, venv, directory: Path) -> None:
     """Start ``model`` from the shipped expert in ``directory``: its policy tensors (read with
     ``weights_only``, never unpickled) and its observation statistics."""
-    import torch
-
-    with zipfile.ZipFile(Path(directory) / "policy.zip") as zf:
-        raw = zf.read("policy.pth")
-    state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
-    model.policy.load_state_dict(state)
+    model.policy.load_state_dict(read_policy_state(Path(directory) / "policy.zip"))
     norm = json.loads((Path(directory) / "obs_norm.json").read_text())
     venv.obs_rms.mean = np.asarray(norm["mean"], dtype=np.float64)
     venv.obs_rms.var = np.asarray(norm["var"], dtype=np.float64)
