@@ -2,13 +2,16 @@
 minutes on that family's data alone, scored on the family's evaluated rows.
 
 Usage: ``python bench/reference_bc.py --data data/crossformer_paper [--root runs/reference_bc]
-[--families widowx_sim franka_sim ...] [--steps 3000] [--trials 24] [--go1-trials 2]
-[--workers 2]``. For each family (a sim dataset of the generated ``--data`` folder) it trains the
-CrossFormer CPU config on that dataset alone (``single:<dataset>``, seed 0, ``--steps`` steps:
-about 20 minutes on 2 CPU cores) and evaluates the best checkpoint on its embodiment's evaluated
-rows (both Go1 rows for either Go1 family; for a navigation family also the zero-shot rows of its
-head: the Tello) under the extended protocol's first ``--trials`` seeds (Go1 rows:
-``--go1-trials`` 25-minute runs). Every stage resumes: rerun the same command after a stop.
+[--families widowx_sim franka_sim ...] [--steps 3000] [--mlp-steps 3000] [--trials 24]
+[--go1-trials 2] [--workers 2]``. For each family (a sim dataset of the generated ``--data``
+folder) it trains a small policy on that dataset alone (``single:<dataset>``, seed 0): the
+CrossFormer CPU config where the rows need vision (``--steps`` steps: about 20 minutes on 2 CPU
+cores), the proprio MLP (``mlp``, its one head: 0.56M parameters for Go1, the size the headroom
+issue calibrated the Go1 row with) where the observation is proprio alone (``--mlp-steps``). It
+evaluates the best checkpoint on its embodiment's evaluated rows (both Go1 rows for either Go1
+family; for a navigation family also the zero-shot rows of its head: the Tello) under the
+extended protocol's first ``--trials`` seeds (Go1 rows: ``--go1-trials`` 25-minute runs). Every
+stage resumes: rerun the same command after a stop.
 Prints one line per row (score with its 95% interval and trial count, next to the reference
 policies' rows on the board) and writes ``results.json`` under ``--root``. The aim (the headroom
 issue): no row at 1.0 after 20 minutes of CPU training, none at 0 for the expert.
@@ -47,12 +50,22 @@ def family_rows(family: str) -> list[spec.EnvSpec]:
     ]
 
 
+def reference_model(family: str, args) -> tuple[str, str, int, tuple]:
+    """(policy, config, steps, model overrides) of ``family``'s reference BC policy."""
+    emb = spec.EMBODIMENTS[DATASETS[family].embodiment]
+    if emb.cameras:
+        return "crossformer", args.config, args.steps, ()
+    overrides = (("heads", (emb.head,)), ("image_size", args.image_size))
+    return "mlp", "cpu", args.mlp_steps, overrides
+
+
 def run_family(family: str, args) -> dict:
     root = args.root / family
     run = root / "run"
+    policy, config, steps, overrides = reference_model(family, args)
     t0 = time.monotonic()
     train(
-        single_dataset_run(run, args.data, family, args.config, args.steps),
+        single_dataset_run(run, args.data, family, config, steps, policy, overrides),
         resume=(run / "last").exists(),
     )
     train_s = time.monotonic() - t0
@@ -60,7 +73,7 @@ def run_family(family: str, args) -> dict:
     for row in family_rows(family):
         trials = args.go1_trials if row.embodiment == "Go1" else args.trials
         config = RunConfig(
-            "crossformer",
+            policy,
             "extended",
             trials=trials,
             checkpoint=str(run / "best"),
@@ -71,7 +84,17 @@ def run_family(family: str, args) -> dict:
         )
         (r,) = summarize(episodes, [row], "extended")
         rows[row.id] = {"trials": r.trials, "score": r.score, "ci": r.ci}
-    return {"steps": args.steps, "train_s_this_run": round(train_s), "rows": rows}
+    meta = json.loads((run / "best" / "config.json").read_text())
+    return {
+        "policy": policy,
+        "config": config,
+        "steps": steps,
+        "best_step": meta.get("step"),
+        "val_mse": meta.get("val_mse"),
+        "train_wall_s": meta.get("train_wall_s"),
+        "train_s_this_run": round(train_s),
+        "rows": rows,
+    }
 
 
 def main() -> None:
@@ -79,7 +102,8 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=Path("data/crossformer_paper"))
     parser.add_argument("--root", type=Path, default=Path("runs/reference_bc"))
     parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
-    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--steps", type=int, default=3000, help="CrossFormer steps a family")
+    parser.add_argument("--mlp-steps", type=int, default=3000, help="MLP steps a family")
     parser.add_argument("--trials", type=int, default=24)
     parser.add_argument("--go1-trials", type=int, default=2)
     parser.add_argument("--workers", type=int, default=2)
@@ -92,17 +116,16 @@ def main() -> None:
     args.root.mkdir(parents=True, exist_ok=True)
     (args.root / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     refs = reference_scores(leaderboard.read_board(), "extended")
-    print(f"\nreference BC: CrossFormer {args.config} config, {args.steps} steps a family")
-    print("| row | family | BC score [95% CI] (trials) | " + " | ".join(refs) + " |")
-    print("| --- | --- | --- |" + " --- |" * len(refs))
+    print("\nreference BC, one small policy a family (results.json: steps, wall time)")
+    print("| row | family | policy | BC score [95% CI] (trials) | " + " | ".join(refs) + " |")
+    print("| --- | --- | --- | --- |" + " --- |" * len(refs))
     for family, res in results.items():
         for env_id, r in res["rows"].items():
             ci = f" [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}]" if r["ci"] else ""
             cells = [f"{refs[p][env_id].score:.2f}" if env_id in refs[p] else "" for p in refs]
             print(
-                f"| {env_id} | {family} | {r['score']:.2f}{ci} ({r['trials']}) | "
-                + " | ".join(cells)
-                + " |"
+                f"| {env_id} | {family} | {res['policy']}/{res['config']} | "
+                f"{r['score']:.2f}{ci} ({r['trials']}) | " + " | ".join(cells) + " |"
             )
 
 

@@ -386,7 +386,9 @@ def train_expert_cmd(
 def train_cmd(
     data: Annotated[Path, typer.Option(exists=True, help="A mixture folder (from `generate`).")],
     out: Annotated[Path, typer.Option(help="Run folder (checkpoints, logs, learning curve).")],
-    policy: Annotated[str, typer.Option(help="Trainable policy: crossformer.")] = "crossformer",
+    policy: Annotated[
+        str, typer.Option(help="Trainable policy: crossformer or mlp.")
+    ] = "crossformer",
     config: Annotated[
         str, typer.Option(help="Model config (see `crossformer-bench configs`).")
     ] = "cpu",
@@ -464,7 +466,7 @@ def configs_cmd() -> None:
                 str(cfg.image_size),
                 str(cfg.window),
                 str(cfg.layers),
-                str(cfg.token_dim),
+                str(getattr(cfg, "token_dim", getattr(cfg, "width", ""))),
             )
     console.print(table)
 

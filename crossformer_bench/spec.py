@@ -106,6 +106,10 @@ SUBGOAL_FRACTION = "subgoal_fraction"
 NORMALIZED_REWARD = "normalized_reward"
 
 
+# Go1's 25-minute runs on the extended protocol (``EnvSpec.max_trials``).
+GO1_MAX_TRIALS = 10
+
+
 @dataclass(frozen=True)
 class EnvSpec:
     """One row of the benchmark's env table.
@@ -118,7 +122,9 @@ class EnvSpec:
     paper's evaluation table (``--suite paper``). ``beside_paper`` rows are evaluated rows the
     benchmark adds beside the paper's (``--suite headroom``): harder versions of a paper row.
     ``dataset`` names the sim dataset the row's data goes to when it is not its embodiment's
-    (``data.datasets``).
+    (``data.datasets``). ``max_trials`` caps a protocol's minimum where one episode is too long
+    for it (Go1's 25-minute runs, about a minute each on a CPU: 10 on the extended protocol
+    rather than 75); results tables state every row's trial count.
     """
 
     id: str
@@ -134,6 +140,7 @@ class EnvSpec:
     evaluated: bool = True
     beside_paper: bool = False
     dataset: str | None = None
+    max_trials: int | None = None
 
     @property
     def head(self) -> str:
@@ -298,6 +305,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 "crossformer_bench.envs.go1.walk:Go1WalkEnv",
                 trial_unit="25-minute run(s)",
                 paper_score=1.0,
+                max_trials=GO1_MAX_TRIALS,
             ),
             EnvSpec(
                 "CrossFormer/Tello-Cornering-v0",
@@ -324,6 +332,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 trial_unit="25-minute run(s)",
                 beside_paper=True,
                 dataset="go1_robust_sim",
+                max_trials=GO1_MAX_TRIALS,
             ),
             # Data-only rows (evaluated=False): sim stand-ins for more training embodiments.
             EnvSpec(

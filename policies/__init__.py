@@ -21,6 +21,10 @@ from crossformer_bench.policies.crossformer.configuration import CONFIGS as CROS
 from crossformer_bench.policies.crossformer.configuration import get_config as crossformer_config
 from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
 from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
+from crossformer_bench.policies.mlp.configuration import CONFIGS as MLP_CONFIGS
+from crossformer_bench.policies.mlp.configuration import get_config as mlp_config
+from crossformer_bench.policies.mlp.modeling import MLPModel
+from crossformer_bench.policies.mlp.policy import MLPPolicy
 from crossformer_bench.policies.random_policy import RandomPolicy
 from crossformer_bench.policies.remote import RemotePolicy
 from crossformer_bench.policies.scripted import ScriptedPolicy
@@ -34,6 +38,8 @@ POLICIES: dict[str, Callable[..., Policy]] = {
     "replay": ReplayPolicy,
     "mean-action": MeanActionPolicy,
     "crossformer": CrossFormerPolicy,
+    # A proprio-only MLP: the small BC reference of the Go1 rows, a no-vision floor on ALOHA.
+    "mlp": MLPPolicy,
     # A policy served over a websocket (`crossformer-bench serve`, or an openpi-style server).
     "remote": RemotePolicy,
 }
@@ -53,6 +59,7 @@ LEARNED: dict[str, LearnedPolicy] = {
     "crossformer": LearnedPolicy(
         "crossformer", tuple(CROSSFORMER_CONFIGS), crossformer_config, CrossFormerModel
     ),
+    "mlp": LearnedPolicy("mlp", tuple(MLP_CONFIGS), mlp_config, MLPModel),
 }
 
 

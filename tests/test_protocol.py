@@ -20,13 +20,17 @@ def test_paper_protocol_uses_paper_trials_on_seeds_from_zero():
         assert not paper.accepts(spec, spec.paper_trials + 1)
 
 
-def test_extended_protocol_has_75_trials_on_disjoint_seeds():
+def test_extended_protocol_has_75_trials_on_disjoint_seeds_and_10_go1_runs():
     paper, extended = PROTOCOLS["paper"], PROTOCOLS["extended"]
     for spec in ENVS.values():
         seeds = set(extended.seeds(spec))
-        assert len(seeds) >= 75
+        want = 75 if spec.max_trials is None else spec.max_trials
+        assert len(seeds) == max(want, spec.paper_trials)
         assert not seeds & set(paper.seeds(spec, trials=1000))
-        assert extended.accepts(spec, 100) and not extended.accepts(spec, 74)
+        assert extended.accepts(spec, 100) and not extended.accepts(spec, len(seeds) - 1)
+    go1 = [s for s in ENVS.values() if s.embodiment == "Go1"]
+    assert go1 and all(len(extended.seeds(s)) == 10 for s in go1)
+    assert extended.rule(go1[0]) == "at least 10"
 
 
 def test_trials_override_and_bounds():

@@ -44,8 +44,12 @@ class Protocol:
     confidence: float | None = None
 
     def trials(self, spec: EnvSpec) -> int:
-        """The protocol's trial count for ``spec``."""
-        return max(spec.paper_trials, self.min_trials)
+        """The protocol's trial count for ``spec``: the paper's, raised to ``min_trials`` (as
+        far as the row's ``max_trials`` lets, where it has one)."""
+        n = max(spec.paper_trials, self.min_trials)
+        if spec.max_trials is not None:
+            n = min(n, max(spec.paper_trials, spec.max_trials))
+        return n
 
     def seeds(self, spec: EnvSpec, trials: int | None = None) -> range:
         """The seeds of ``trials`` episodes (default: the protocol's count) on ``spec``."""

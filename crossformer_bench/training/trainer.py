@@ -31,6 +31,7 @@ import torch
 from torch.utils.data import DataLoader
 from tqdm import tqdm
 
+from crossformer_bench.data.datasets import DATASETS
 from crossformer_bench.data.format import DatasetError, dataset_roots, read_manifest, read_stats
 from crossformer_bench.data.mixture import get_mixture
 from crossformer_bench.data.windows import TrainingWindows, collate_windows
@@ -89,23 +90,31 @@ class TrainConfig:
         for k in ("steps", "checkpoint_minutes", "log_every", "workers", "device", "out"):
             d.pop(k)
         d["model_overrides"] = [list(p) for p in self.model_overrides]
-        return d
+        return json.loads(json.dumps(d))  # as run.json holds it (tuples read back as lists)
 
 
 def single_dataset_run(
-    out: str | Path, data: str | Path, dataset: str, config: str, steps: int
+    out: str | Path,
+    data: str | Path,
+    dataset: str,
+    config: str,
+    steps: int,
+    policy: str = "crossformer",
+    model_overrides: tuple[tuple[str, Any], ...] = (),
 ) -> TrainConfig:
     """A short seeded run on one dataset alone (``single:<dataset>``), as the bench scripts that
     measure what a small policy learns in a few CPU minutes train it."""
     return TrainConfig(
         out=str(out),
         data=str(data),
+        policy=policy,
         mixture=f"single:{dataset}",
         config=config,
         steps=steps,
         warmup=min(500, steps // 10),
         val_every=max(1, steps // 6),
         seed=0,
+        model_overrides=model_overrides,
     )
 
 
@@ -305,6 +314,12 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     model_cfg = learned.get_config(cfg.config, **dict(cfg.model_overrides))
     model = learned.build_model(model_cfg).to(device)
     roots, mixture = _mixture_roots(cfg.data, cfg.mixture)
+    headless = [n for n in roots if DATASETS[n].head not in model_cfg.heads]
+    if headless:
+        raise ValueError(
+            f"the {cfg.policy} model ({cfg.config}) has no head for {', '.join(headless)} "
+            f"(its heads: {', '.join(model_cfg.heads)}); train it on a mixture of those heads"
+        )
     train_windows = TrainingWindows(
         roots, mixture, window=model_cfg.window, seed=cfg.seed, split="train"
     )

@@ -28,8 +28,7 @@ from crossformer_bench.policies.crossformer.tokenizers import (
     ImageTokenizer,
     ProprioTokenizer,
 )
-
-HEAD_NAMES = tuple(spec.HEADS)
+from crossformer_bench.policies.losses import HEAD_NAMES, masked_l1
 
 
 class Block(nn.Module):
@@ -178,28 +177,9 @@ class CrossFormerModel(nn.Module):
         return {h: self.action_heads[h](out[readout_group(h)]) for h in heads}
 
     def forward(self, batch: dict, all_groups: bool = False) -> tuple[torch.Tensor, dict]:
-        """The masked L1 loss, each head's weighted by its share of the batch, and metrics."""
-        preds = self.predict(batch, all_groups=all_groups)
-        action, pad = batch["action"].float(), batch["action_pad_mask"].bool()
-        head_mask = batch["head_mask"].bool()
-        loss = action.new_zeros(())
-        metrics: dict[str, float] = {}
-        for head, pred in preds.items():
-            rows = head_mask[:, HEAD_NAMES.index(head)]
-            if not rows.any():
-                continue
-            h = spec.HEADS[head]
-            k = pred.shape[1]
-            target = action[rows, -k:, : h.chunk, : h.action_dim]
-            mask = pad[rows, -k:, : h.chunk, : h.action_dim].float()
-            err = pred[rows] - target
-            n = mask.sum().clamp(min=1.0)
-            l1 = (err.abs() * mask).sum() / n
-            loss = loss + l1 * rows.float().mean()
-            metrics[f"l1/{head}"] = float(l1.detach())
-            metrics[f"mse/{head}"] = float(((err**2) * mask).sum().detach() / n)
-        metrics["loss"] = float(loss.detach())
-        return loss, metrics
+        """The masked L1 loss (``policies.losses``), each head's weighted by its share of the
+        batch, and metrics."""
+        return masked_l1(self.predict(batch, all_groups=all_groups), batch)
 
 
 def parameter_count(model: nn.Module) -> int:

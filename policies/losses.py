@@ -1,0 +1,37 @@
+"""The action loss every learned policy trains with: L1 on each head's chunks, masked.
+
+Predictions are ``{head: (B, k, chunk, action_dim)}`` at the last ``k`` timesteps of the window;
+the loss is masked by ``action_pad_mask`` (past an episode's end, unused action dims) and by the
+batch's ``head_mask``, and each head's share is weighted by its fraction of the batch.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from crossformer_bench import spec
+from crossformer_bench.data.windows import HEAD_NAMES
+
+
+def masked_l1(preds: dict[str, torch.Tensor], batch: dict) -> tuple[torch.Tensor, dict]:
+    """The loss and its metrics (``l1/<head>``, ``mse/<head>`` normalised, ``loss``)."""
+    action, pad = batch["action"].float(), batch["action_pad_mask"].bool()
+    head_mask = batch["head_mask"].bool()
+    loss = action.new_zeros(())
+    metrics: dict[str, float] = {}
+    for head, pred in preds.items():
+        rows = head_mask[:, HEAD_NAMES.index(head)]
+        if not rows.any():
+            continue
+        h = spec.HEADS[head]
+        k = pred.shape[1]
+        target = action[rows, -k:, : h.chunk, : h.action_dim]
+        mask = pad[rows, -k:, : h.chunk, : h.action_dim].float()
+        err = pred[rows] - target
+        n = mask.sum().clamp(min=1.0)
+        l1 = (err.abs() * mask).sum() / n
+        loss = loss + l1 * rows.float().mean()
+        metrics[f"l1/{head}"] = float(l1.detach())
+        metrics[f"mse/{head}"] = float(((err**2) * mask).sum().detach() / n)
+    metrics["loss"] = float(loss.detach())
+    return loss, metrics

@@ -1,0 +1,110 @@
+"""The MLP policy's typed config and its named sizes (``cpu``, ``tiny``).
+
+The model sees only the proprio of the last ``window`` steps, so it serves the heads of
+embodiments with proprio (``spec.EMBODIMENTS[...].proprio``): bimanual and quadruped. It is the
+kind of small policy the headroom issue calibrated the Go1 row with (a 0.56M MLP).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, replace
+from types import MappingProxyType
+from typing import Any
+
+from crossformer_bench import spec
+
+
+def proprio_key(head: str) -> str:
+    """The proprio observation of the embodiments controlled through ``head``."""
+    keys = {e.proprio for e in spec.EMBODIMENTS.values() if e.head == head and e.proprio}
+    if len(keys) != 1:
+        raise ValueError(f"head {head!r} has no single proprio observation (found {sorted(keys)})")
+    return keys.pop()
+
+
+PROPRIO_HEADS = tuple(
+    h for h in spec.HEADS if any(e.head == h and e.proprio for e in spec.EMBODIMENTS.values())
+)
+DEFAULT_EXECUTION = MappingProxyType(
+    {
+        "bimanual": {"mode": "ensemble", "execute": None},
+        "quadruped": {"mode": "receding", "execute": 1},
+    }
+)
+
+
+@dataclass(frozen=True)
+class MLPConfig:
+    """``layers`` hidden layers of ``width`` units (GELU, LayerNorm) per head, on the flattened
+    normalised proprio of ``window`` steps. ``image_size`` is the data's (evaluation renders
+    the envs at it; the model reads no image)."""
+
+    name: str = "cpu"
+    image_size: int = 64
+    window: int = 1
+    width: int = 512
+    layers: int = 3
+    dropout: float = 0.0
+    heads: tuple[str, ...] = PROPRIO_HEADS
+    execution: dict[str, dict[str, Any]] = field(
+        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
+    )
+
+    def __post_init__(self):
+        def bad(name, value, why):
+            raise ValueError(f"MLPConfig.{name} = {value!r}: {why}")
+
+        for name in ("image_size", "window", "width", "layers"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                bad(name, v, "must be a positive integer")
+        if not 0.0 <= self.dropout < 1.0:
+            bad("dropout", self.dropout, "must be in [0, 1)")
+        if not self.heads or any(h not in PROPRIO_HEADS for h in self.heads):
+            bad("heads", self.heads, f"must be a non-empty subset of {PROPRIO_HEADS}")
+        for h in self.heads:
+            e = self.execution.get(h)
+            if e is None or set(e) != {"mode", "execute"}:
+                bad("execution", self.execution, f"head {h!r} needs {{'mode', 'execute'}}")
+            if e["mode"] not in ("receding", "ensemble"):
+                bad("execution", e, "mode must be 'receding' or 'ensemble'")
+            ex = e["execute"]
+            if ex is not None and not (isinstance(ex, int) and 1 <= ex <= spec.HEADS[h].chunk):
+                bad("execution", e, f"execute must be None or 1..{spec.HEADS[h].chunk} for {h}")
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["heads"] = list(self.heads)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> MLPConfig:
+        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
+        if not isinstance(d, dict):
+            raise ValueError(f"an MLP config must be a JSON object, got {type(d).__name__}")
+        names = {f.name for f in fields(cls)}
+        unknown, missing = sorted(set(d) - names), sorted(names - set(d))
+        if unknown or missing:
+            raise ValueError(f"MLP config: unknown fields {unknown}, missing {missing}")
+        return cls(**{**d, "heads": tuple(d["heads"])})
+
+
+CONFIGS = MappingProxyType(
+    {
+        "cpu": lambda: MLPConfig(),
+        "tiny": lambda: MLPConfig(name="tiny", image_size=16, width=32, layers=1),
+    }
+)
+
+
+def get_config(name: str, **overrides: Any) -> MLPConfig:
+    """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
+    try:
+        base = CONFIGS[name]()
+    except KeyError:
+        raise ValueError(f"unknown MLP config {name!r}; valid: {', '.join(CONFIGS)}") from None
+    valid = {f.name for f in fields(MLPConfig)}
+    unknown = sorted(set(overrides) - valid)
+    if unknown:
+        raise ValueError(f"unknown MLP config fields {unknown}; valid: {sorted(valid)}")
+    return replace(base, **overrides)
