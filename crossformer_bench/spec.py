@@ -426,12 +426,20 @@ def paper_env_specs() -> list[EnvSpec]:
     return [s for s in ENVS.values() if s.evaluated and not s.beside_paper]
 
 
-# Named suites of evaluated rows: the paper's table, the rows added beside it, and both.
+# Named suites of evaluated rows: the paper's table, the rows added beside it, both, and each
+# evaluated embodiment's rows (lower case: ``go1`` is the paper's Go1 row and the robust one).
+_BASE_SUITES = {
+    "paper": "the paper's evaluation table",
+    "headroom": "the harder rows the benchmark adds beside the paper's",
+    "all": "every evaluated row: the paper's and the added ones",
+}
 SUITES = MappingProxyType(
     {
-        "paper": "the paper's evaluation table",
-        "headroom": "the harder rows the benchmark adds beside the paper's",
-        "all": "every evaluated row: the paper's and the added ones",
+        **_BASE_SUITES,
+        **{
+            e.lower(): f"every evaluated {e} row"
+            for e in dict.fromkeys(s.embodiment for s in ENVS.values() if s.evaluated)
+        },
     }
 )
 
@@ -440,6 +448,8 @@ def suite_env_specs(name: str) -> list[EnvSpec]:
     """The rows (built or not) of the suite ``name``, in table order."""
     if name not in SUITES:
         raise KeyError(f"unknown suite {name!r}; suites: {', '.join(SUITES)}")
+    if name not in _BASE_SUITES:
+        return [s for s in ENVS.values() if s.evaluated and s.embodiment.lower() == name]
     return [
         s
         for s in ENVS.values()

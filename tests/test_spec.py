@@ -60,3 +60,16 @@ def test_env_families_cover_every_built_env_once():
     families = env_families()
     assert sorted(i for ids in families.values() for i in ids) == sorted(registered_env_ids())
     assert {"widowx", "franka", "aloha", "go1", "locobot", "tello"} <= set(families)
+
+
+def test_embodiment_suites_partition_the_evaluated_rows():
+    from crossformer_bench import spec
+
+    names = [n for n in spec.SUITES if n not in ("paper", "headroom", "all")]
+    assert "go1" in names and "tello" in names and "husky" not in names
+    rows = [s for n in names for s in spec.suite_env_specs(n)]
+    assert sorted(s.id for s in rows) == sorted(s.id for s in spec.suite_env_specs("all"))
+    assert [s.id for s in spec.suite_env_specs("go1")] == [
+        "CrossFormer/Go1-Walk-v0",
+        "CrossFormer/Go1-WalkRobust-v0",
+    ]

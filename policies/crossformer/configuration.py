@@ -7,11 +7,12 @@ Configs are frozen and validated in ``__post_init__`` with messages that name th
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, fields
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
+from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
 
 
 # The observation views and the image encoder each one goes through (the paper's four encoders:
@@ -148,15 +149,7 @@ class CrossFormerConfig:
         for h, k in self.readout_steps.items():
             if h not in self.heads or not isinstance(k, int) or not 1 <= k <= self.window:
                 bad("readout_steps", self.readout_steps, f"{h!r}: a head of the model, 1..window")
-        for h in self.heads:
-            e = self.execution.get(h)
-            if e is None or set(e) != {"mode", "execute"}:
-                bad("execution", self.execution, f"head {h!r} needs {{'mode', 'execute'}}")
-            if e["mode"] not in ("receding", "ensemble"):
-                bad("execution", e, "mode must be 'receding' or 'ensemble'")
-            ex = e["execute"]
-            if ex is not None and not (isinstance(ex, int) and 1 <= ex <= spec.HEADS[h].chunk):
-                bad("execution", e, f"execute must be None or 1..{spec.HEADS[h].chunk} for {h}")
+        check_execution("CrossFormerConfig", self.heads, self.execution)
 
     def readouts_of(self, head: str) -> int:
         """How many (final) timesteps carry ``head``'s readouts."""
@@ -176,13 +169,7 @@ class CrossFormerConfig:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> CrossFormerConfig:
         """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
-        if not isinstance(d, dict):
-            raise ValueError(f"a CrossFormer config must be a JSON object, got {type(d).__name__}")
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - names)
-        missing = sorted(names - set(d))
-        if unknown or missing:
-            raise ValueError(f"CrossFormer config: unknown fields {unknown}, missing {missing}")
+        check_fields(cls, "CrossFormer", d)
         enc = d["encoder"]
         enc_names = {f.name for f in fields(EncoderConfig)}
         if not isinstance(enc, dict) or set(enc) != enc_names:
@@ -241,14 +228,4 @@ CONFIGS = MappingProxyType({"paper": _paper, "cpu": _cpu, "tiny": _tiny})
 
 def get_config(name: str, **overrides: Any) -> CrossFormerConfig:
     """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
-    try:
-        base = CONFIGS[name]()
-    except KeyError:
-        raise ValueError(
-            f"unknown CrossFormer config {name!r}; valid: {', '.join(CONFIGS)}"
-        ) from None
-    valid = {f.name for f in fields(CrossFormerConfig)}
-    unknown = sorted(set(overrides) - valid)
-    if unknown:
-        raise ValueError(f"unknown CrossFormer config fields {unknown}; valid: {sorted(valid)}")
-    return replace(base, **overrides)
+    return named_config(CONFIGS, "CrossFormer", name, **overrides)

@@ -7,11 +7,12 @@ kind of small policy the headroom issue calibrated the Go1 row with (a 0.56M MLP
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
+from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
 
 
 def proprio_key(head: str) -> str:
@@ -62,15 +63,7 @@ class MLPConfig:
             bad("dropout", self.dropout, "must be in [0, 1)")
         if not self.heads or any(h not in PROPRIO_HEADS for h in self.heads):
             bad("heads", self.heads, f"must be a non-empty subset of {PROPRIO_HEADS}")
-        for h in self.heads:
-            e = self.execution.get(h)
-            if e is None or set(e) != {"mode", "execute"}:
-                bad("execution", self.execution, f"head {h!r} needs {{'mode', 'execute'}}")
-            if e["mode"] not in ("receding", "ensemble"):
-                bad("execution", e, "mode must be 'receding' or 'ensemble'")
-            ex = e["execute"]
-            if ex is not None and not (isinstance(ex, int) and 1 <= ex <= spec.HEADS[h].chunk):
-                bad("execution", e, f"execute must be None or 1..{spec.HEADS[h].chunk} for {h}")
+        check_execution("MLPConfig", self.heads, self.execution)
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -80,12 +73,7 @@ class MLPConfig:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> MLPConfig:
         """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
-        if not isinstance(d, dict):
-            raise ValueError(f"an MLP config must be a JSON object, got {type(d).__name__}")
-        names = {f.name for f in fields(cls)}
-        unknown, missing = sorted(set(d) - names), sorted(names - set(d))
-        if unknown or missing:
-            raise ValueError(f"MLP config: unknown fields {unknown}, missing {missing}")
+        check_fields(cls, "MLP", d)
         return cls(**{**d, "heads": tuple(d["heads"])})
 
 
@@ -99,12 +87,4 @@ CONFIGS = MappingProxyType(
 
 def get_config(name: str, **overrides: Any) -> MLPConfig:
     """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
-    try:
-        base = CONFIGS[name]()
-    except KeyError:
-        raise ValueError(f"unknown MLP config {name!r}; valid: {', '.join(CONFIGS)}") from None
-    valid = {f.name for f in fields(MLPConfig)}
-    unknown = sorted(set(overrides) - valid)
-    if unknown:
-        raise ValueError(f"unknown MLP config fields {unknown}; valid: {sorted(valid)}")
-    return replace(base, **overrides)
+    return named_config(CONFIGS, "MLP", name, **overrides)

@@ -1,0 +1,53 @@
+"""Checks every learned policy's typed config shares: how each head's chunks are executed, and
+rebuilding a config from its JSON (``config.json`` of a checkpoint) with no field unknown or
+missing, and building a named config with overrides. Errors name the config class and the field."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import fields, replace
+from typing import Any
+
+from crossformer_bench import spec
+
+
+def check_execution(owner: str, heads: tuple[str, ...], execution: dict[str, Any]) -> None:
+    """Each head of ``heads`` has ``{"mode": "receding"|"ensemble", "execute": None|1..chunk}``
+    (the ``ChunkExecutor`` arguments)."""
+
+    def bad(value, why):
+        raise ValueError(f"{owner}.execution = {value!r}: {why}")
+
+    for h in heads:
+        e = execution.get(h)
+        if e is None or set(e) != {"mode", "execute"}:
+            bad(execution, f"head {h!r} needs {{'mode', 'execute'}}")
+        if e["mode"] not in ("receding", "ensemble"):
+            bad(e, "mode must be 'receding' or 'ensemble'")
+        ex = e["execute"]
+        if ex is not None and not (isinstance(ex, int) and 1 <= ex <= spec.HEADS[h].chunk):
+            bad(e, f"execute must be None or 1..{spec.HEADS[h].chunk} for {h}")
+
+
+def check_fields(cls: type, what: str, d: Any) -> None:
+    """``d`` is a JSON object holding exactly the fields of the dataclass ``cls``."""
+    if not isinstance(d, dict):
+        raise ValueError(f"a {what} config must be a JSON object, got {type(d).__name__}")
+    names = {f.name for f in fields(cls)}
+    unknown, missing = sorted(set(d) - names), sorted(names - set(d))
+    if unknown or missing:
+        raise ValueError(f"{what} config: unknown fields {unknown}, missing {missing}")
+
+
+def named_config(configs: Mapping[str, Callable[[], Any]], what: str, name: str, **overrides):
+    """A fresh config ``name`` of ``configs`` with ``overrides``; an unknown name or field lists
+    the valid ones."""
+    try:
+        base = configs[name]()
+    except KeyError:
+        raise ValueError(f"unknown {what} config {name!r}; valid: {', '.join(configs)}") from None
+    valid = {f.name for f in fields(base)}
+    unknown = sorted(set(overrides) - valid)
+    if unknown:
+        raise ValueError(f"unknown {what} config fields {unknown}; valid: {sorted(valid)}")
+    return replace(base, **overrides)
