@@ -2,16 +2,17 @@
 minutes on that family's data alone, scored on the family's evaluated rows.
 
 Usage: ``python bench/reference_bc.py --data data/crossformer_paper [--root runs/reference_bc]
-[--families widowx_sim franka_sim ...] [--steps 3000] [--mlp-steps 3000] [--trials 24]
-[--go1-trials 2] [--workers 2]``. For each family (a sim dataset of the generated ``--data``
-folder) it trains a small policy on that dataset alone (``single:<dataset>``, seed 0): the
-CrossFormer CPU config where the rows need vision (``--steps`` steps: about 20 minutes on 2 CPU
-cores), the proprio MLP (``mlp``, its one head: 0.56M parameters for Go1, the size the headroom
-issue calibrated the Go1 row with) where the observation is proprio alone (``--mlp-steps``). It
-evaluates the best checkpoint on its embodiment's evaluated rows (both Go1 rows for either Go1
-family; for a navigation family also the zero-shot rows of its head: the Tello) under the
-extended protocol's first ``--trials`` seeds (Go1 rows: ``--go1-trials`` 25-minute runs). Every
-stage resumes: rerun the same command after a stop.
+[--families widowx_sim franka_sim ...] [--minutes 20] [--steps 3000] [--mlp-steps 3000]
+[--trials 24] [--go1-trials 2] [--workers 2]``. For each family (a sim dataset of the generated
+``--data`` folder) it trains a small policy on that dataset alone (``single:<dataset>``, seed
+0): the CrossFormer CPU config where the rows need vision (``--steps`` steps or ``--minutes``
+of training, whichever ends first: ALOHA's three views make its steps the slowest), the proprio
+MLP (``mlp``, its one head: 0.56M parameters for Go1, the size the headroom issue calibrated
+the Go1 row with) where the observation is proprio alone (``--mlp-steps``). It evaluates the
+best checkpoint on its embodiment's evaluated rows (both Go1 rows for either Go1 family; for a
+navigation family also the zero-shot rows of its head: the Tello) under the extended
+protocol's first ``--trials`` seeds (Go1 rows: ``--go1-trials`` 25-minute runs). Every stage
+resumes: rerun the same command after a stop.
 Prints one line per row (score with its 95% interval and trial count, next to the reference
 policies' rows on the board) and writes ``results.json`` under ``--root``. The aim (the headroom
 issue): no row at 1.0 after 20 minutes of CPU training, none at 0 for the expert.
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from crossformer_bench import leaderboard, spec
@@ -64,10 +66,8 @@ def run_family(family: str, args) -> dict:
     run = root / "run"
     policy, config, steps, overrides = reference_model(family, args)
     t0 = time.monotonic()
-    train(
-        single_dataset_run(run, args.data, family, config, steps, policy, overrides),
-        resume=(run / "last").exists(),
-    )
+    cfg = single_dataset_run(run, args.data, family, config, steps, policy, overrides)
+    train(replace(cfg, max_minutes=args.minutes), resume=(run / "last").exists())
     train_s = time.monotonic() - t0
     rows = {}
     for row in family_rows(family):
@@ -103,6 +103,9 @@ def main() -> None:
     parser.add_argument("--root", type=Path, default=Path("runs/reference_bc"))
     parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
     parser.add_argument("--steps", type=int, default=3000, help="CrossFormer steps a family")
+    parser.add_argument(
+        "--minutes", type=float, default=20.0, help="training wall-time budget a family"
+    )
     parser.add_argument("--mlp-steps", type=int, default=3000, help="MLP steps a family")
     parser.add_argument("--trials", type=int, default=24)
     parser.add_argument("--go1-trials", type=int, default=2)

@@ -20,7 +20,7 @@ import numpy as np
 import torch
 
 from crossformer_bench import spec
-from crossformer_bench.data.datasets import dataset_name, row_dataset
+from crossformer_bench.data.datasets import DATASETS, dataset_name, row_dataset
 from crossformer_bench.data.windows import HEAD_NAMES
 from crossformer_bench.policies.base import Policy
 from crossformer_bench.policies.checkpoint import (
@@ -39,14 +39,15 @@ _MODELS: dict[tuple[str, str], tuple[Checkpoint, torch.nn.Module]] = {}
 
 def stats_dataset(ckpt: Checkpoint, row: spec.EnvSpec) -> str:
     """The dataset whose statistics normalise the env ``row``: its own, else its embodiment's,
-    else the heaviest of the checkpoint's datasets with the same head (ties in spec order)."""
+    else the heaviest of the checkpoint's datasets with the same head (ties in ``DATASETS``
+    order): a policy trained on the robust Go1 data alone walks the flat row on those."""
     for own in (row_dataset(row), dataset_name(row.embodiment)):
         if own in ckpt.stats:
             return own
     embodiment = row.embodiment
     head = spec.EMBODIMENTS[embodiment].head
     weights = ckpt.meta.get("mixture_weights", {})
-    order = [dataset_name(e.name) for e in spec.EMBODIMENTS.values() if e.head == head]
+    order = [name for name, ds in DATASETS.items() if ds.head == head]
     same = [d for d in order if d in ckpt.stats]
     if not same:
         raise CheckpointError(f"{ckpt.path}: no dataset of head {head!r} to normalise {embodiment}")

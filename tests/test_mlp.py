@@ -130,3 +130,24 @@ def test_mlp_refuses_envs_without_proprio_other_checkpoints_and_other_heads(go1_
     bad = TrainConfig(**{**go1_run.__dict__, "out": str(tmp_path / "x"), "mixture": "uniform"})
     with pytest.raises(ValueError, match="no head for widowx_sim"):
         train(bad)
+
+
+def test_statistics_come_from_the_row_then_the_heaviest_dataset_of_its_head():
+    from pathlib import Path
+
+    from crossformer_bench import spec
+    from crossformer_bench.policies.checkpoint import Checkpoint
+    from crossformer_bench.policies.learned import stats_dataset
+
+    def ckpt(stats, weights):
+        return Checkpoint(Path("x"), {"mixture_weights": weights}, {}, stats, None)
+
+    go1, robust = spec.ENVS[GO1], spec.ENVS["CrossFormer/Go1-WalkRobust-v0"]
+    only_robust = ckpt({"go1_robust_sim": {}}, {"go1_robust_sim": 1.0})
+    assert stats_dataset(only_robust, go1) == stats_dataset(only_robust, robust) == "go1_robust_sim"
+    both = ckpt({"go1_sim": {}, "go1_robust_sim": {}}, {})
+    assert (stats_dataset(both, go1), stats_dataset(both, robust)) == ("go1_sim", "go1_robust_sim")
+    nav = ckpt({"husky_sim": {}, "locobot_sim": {}}, {"husky_sim": 0.6, "locobot_sim": 0.4})
+    assert stats_dataset(nav, spec.ENVS["CrossFormer/Tello-Cornering-v0"]) == "husky_sim"
+    with pytest.raises(CheckpointError, match="no dataset of head 'nav'"):
+        stats_dataset(only_robust, spec.ENVS["CrossFormer/Tello-Cornering-v0"])

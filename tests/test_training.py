@@ -213,3 +213,25 @@ def test_sigterm_saves_the_training_state_and_resume_continues(data, tmp_path):
     )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
     assert json.loads((out / "last/state.json").read_text())["step"] == state["step"] + 5
+
+
+def test_a_time_budget_stops_the_run_validated_and_is_not_part_of_its_identity(data, tmp_path):
+    cfg = TrainConfig(
+        out=str(tmp_path / "budget"),
+        data=str(data),
+        config="tiny",
+        steps=1000,
+        batch_size=2,
+        warmup=1,
+        val_every=1000,
+        val_batches=1,
+        workers=0,
+        max_minutes=1e-6,
+    )
+    train(cfg)
+    state = json.loads((tmp_path / "budget" / "last" / "state.json").read_text())
+    assert state["step"] == 1 and state["best_step"] == 1
+    assert (tmp_path / "budget" / "best" / "config.json").exists()
+    assert TrainConfig(**{**cfg.__dict__, "max_minutes": None}).identity() == cfg.identity()
+    with pytest.raises(ValueError, match="max_minutes"):
+        TrainConfig(out="x", data="y", max_minutes=0)

@@ -48,6 +48,17 @@ RUN_FILE = "run.json"
 METRICS_FILE = "metrics.csv"
 
 
+NOT_IDENTITY = (
+    "steps",
+    "max_minutes",
+    "checkpoint_minutes",
+    "log_every",
+    "workers",
+    "device",
+    "out",
+)
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """A training run. ``model_overrides`` are fields of the policy's config (e.g. layers)."""
@@ -73,6 +84,9 @@ class TrainConfig:
     device: str = "auto"
     augment: bool = True
     model_overrides: tuple[tuple[str, Any], ...] = ()
+    # Stop (validating first) once the run's training wall time passes this, whatever the step:
+    # "20 CPU minutes" of training on a machine whose speed differs by head and by load.
+    max_minutes: float | None = None
 
     def __post_init__(self):
         if self.layout not in LAYOUTS:
@@ -82,12 +96,14 @@ class TrainConfig:
                 raise ValueError(f"TrainConfig.{name} = {getattr(self, name)}: must be >= 1")
         if self.warmup < 0 or self.lr <= 0 or self.workers < 0:
             raise ValueError("TrainConfig: warmup and workers must be >= 0 and lr > 0")
+        if self.max_minutes is not None and self.max_minutes <= 0:
+            raise ValueError(f"TrainConfig.max_minutes = {self.max_minutes}: must be > 0")
 
     def identity(self) -> dict[str, Any]:
-        """What a resumed run must share with the run it continues (all but the step count,
-        the logging cadence, the workers and the device)."""
+        """What a resumed run must share with the run it continues (all but ``NOT_IDENTITY``:
+        how long it runs, the logging cadence, the workers, the device and the folder)."""
         d = asdict(self)
-        for k in ("steps", "checkpoint_minutes", "log_every", "workers", "device", "out"):
+        for k in NOT_IDENTITY:
             d.pop(k)
         d["model_overrides"] = [list(p) for p in self.model_overrides]
         return json.loads(json.dumps(d))  # as run.json holds it (tuples read back as lists)
@@ -433,7 +449,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
                 log.write(step, wall, "train", means | {"lr": scheduler.get_last_lr()[0]})
                 bar.set_postfix(loss=f"{means['loss']:.3f}")
                 window.clear()
-            if step % cfg.val_every == 0 or step == cfg.steps:
+            out_of_time = cfg.max_minutes is not None and wall > 60 * cfg.max_minutes
+            if step % cfg.val_every == 0 or step == cfg.steps or out_of_time:
                 val = validate(model, val_batches, all_groups)
                 log.write(step, wall, "val", val)
                 best = state["best_val_mse"]
@@ -463,6 +480,9 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
                 last_save = time.perf_counter()
             if stopping.is_set():
                 raise KeyboardInterrupt("SIGTERM")
+            if out_of_time:
+                bar.write(f"step {step}: {cfg.max_minutes} minutes of training, stopping")
+                break
     finally:
         bar.close()
         if step > start_step:
