@@ -72,7 +72,7 @@ def run_family(family: str, args) -> dict:
     rows = {}
     for row in family_rows(family):
         trials = args.go1_trials if row.embodiment == "Go1" else args.trials
-        config = RunConfig(
+        run_config = RunConfig(
             policy,
             "extended",
             trials=trials,
@@ -80,7 +80,7 @@ def run_family(family: str, args) -> dict:
             image_size=args.image_size,
         )
         episodes = evaluate(
-            [row], config, root / "eval" / row.id.split("/")[-1], workers=args.workers
+            [row], run_config, root / "eval" / row.id.split("/")[-1], workers=args.workers
         )
         (r,) = summarize(episodes, [row], "extended")
         rows[row.id] = {"trials": r.trials, "score": r.score, "ci": r.ci}
@@ -88,7 +88,8 @@ def run_family(family: str, args) -> dict:
     return {
         "policy": policy,
         "config": config,
-        "steps": steps,
+        "steps": json.loads((run / "run.json").read_text())["config"]["steps"],
+        "trained_steps": json.loads((run / "last" / "state.json").read_text())["step"],
         "best_step": meta.get("step"),
         "val_mse": meta.get("val_mse"),
         "train_wall_s": meta.get("train_wall_s"),
@@ -115,9 +116,11 @@ def main() -> None:
     )
     parser.add_argument("--image-size", type=int, default=64, help="the config's image size")
     args = parser.parse_args()
+    path = args.root / "results.json"
+    earlier = json.loads(path.read_text()) if path.exists() else {}
     results = {f: run_family(f, args) for f in args.families}
     args.root.mkdir(parents=True, exist_ok=True)
-    (args.root / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    path.write_text(json.dumps(earlier | results, indent=2) + "\n")  # other families kept
     refs = reference_scores(leaderboard.read_board(), "extended")
     print("\nreference BC, one small policy a family (results.json: steps, wall time)")
     print("| row | family | policy | BC score [95% CI] (trials) | " + " | ".join(refs) + " |")

@@ -27,6 +27,7 @@ from crossformer_bench.evaluation import (
 )
 from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, RunLocked, plan
 from crossformer_bench.fileio import atomic_write
+from crossformer_bench.parallel import BACKENDS, RayUnavailable, check_backend, import_ray
 from crossformer_bench.policies import (
     POLICIES,
     PolicyLoadError,
@@ -78,6 +79,23 @@ def list_envs() -> None:
         doc = (factory.__doc__ or "").strip().splitlines() if factory else []
         policies.add_row(name, origin if factory else "[red]broken[/]", doc[0] if doc else origin)
     console.print(policies)
+
+
+# The evaluate and generate commands' worker backend (crossformer_bench/parallel.py).
+BackendOption = Annotated[
+    str,
+    typer.Option(
+        help="Where the workers run: process (processes on this machine) or ray (Ray tasks on a "
+        "local Ray, or on the cluster at --ray-address; see docs/RAY.md)."
+    ),
+]
+RayAddressOption = Annotated[
+    str | None,
+    typer.Option(
+        help="--backend ray: the cluster's HOST:PORT (e.g. HEAD:6379); default $RAY_ADDRESS, else "
+        "a local Ray started for the run."
+    ),
+]
 
 
 def _valid(names) -> str:
@@ -181,7 +199,9 @@ def evaluate_cmd(
         Path | None,
         typer.Option(help="Output folder; default results/<policy>-<protocol>. Reruns resume."),
     ] = None,
-    workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
+    workers: Annotated[
+        int, typer.Option(min=1, help="Parallel workers (processes, or Ray tasks in flight).")
+    ] = 1,
     image_size: Annotated[
         int | None,
         typer.Option(
@@ -201,6 +221,8 @@ def evaluate_cmd(
         str | None,
         typer.Option(help="--policy remote: the policy server, ws://HOST:PORT."),
     ] = None,
+    backend: BackendOption = "process",
+    ray_address: RayAddressOption = None,
     env_ids: Annotated[
         list[str] | None,
         typer.Argument(
@@ -210,6 +232,7 @@ def evaluate_cmd(
     ] = None,
 ) -> None:
     """Evaluate a policy; writes episodes.jsonl, results.md, results.png and submission.csv."""
+    _check_backend(backend, ray_address)
     try:
         factory, _ = resolve_policy(policy)
     except PolicyLoadError as e:
@@ -277,8 +300,10 @@ def evaluate_cmd(
                 workers=workers,
                 progress=lambda done, total: bar.update(task, completed=done, total=total),
                 record=record,
+                backend=backend,
+                address=ray_address,
             )
-        except (RunConfigMismatch, EpisodeLogError, RunLocked) as e:
+        except (RunConfigMismatch, EpisodeLogError, RunLocked, RayUnavailable) as e:
             err_console.print(f"[red]error:[/] {e}")
             raise typer.Exit(1) from None
 
@@ -313,6 +338,24 @@ def evaluate_cmd(
         f"Wrote {out}/: episodes.jsonl, results.md, results.png"
         + ("" if unmet else ", submission.csv")
     )
+
+
+def _check_backend(backend: str, ray_address: str | None) -> None:
+    """A known --backend, --ray-address only with ray, and ray installed when it is asked for."""
+    try:
+        check_backend(backend)
+    except ValueError:
+        raise typer.BadParameter(
+            f"unknown backend {backend!r}; valid backends:{_valid(BACKENDS)}",
+            param_hint="--backend",
+        ) from None
+    if ray_address is not None and backend != "ray":
+        raise typer.BadParameter("--ray-address is for --backend ray", param_hint="--ray-address")
+    if backend == "ray":
+        try:
+            import_ray()
+        except RayUnavailable as e:
+            raise typer.BadParameter(str(e), param_hint="--backend") from None
 
 
 def _parameters(factory) -> dict[str, inspect.Parameter]:
@@ -506,15 +549,20 @@ def generate_cmd(
         Path | None,
         typer.Option(help="Dataset folder (a mixture: one subfolder per dataset). Reruns resume."),
     ] = None,
-    workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
+    workers: Annotated[
+        int, typer.Option(min=1, help="Parallel workers (processes, or Ray tasks in flight).")
+    ] = 1,
     noise: Annotated[float, typer.Option(min=0.0, help="Expert action-noise scale.")] = 0.1,
     image_size: Annotated[int, typer.Option(min=8, help="Stored image size (pixels).")] = 64,
     keep_failures: Annotated[
         bool, typer.Option(help="Keep failed episodes too (default: successes only).")
     ] = False,
     shard_episodes: Annotated[int, typer.Option(min=1, help="Episodes per shard file.")] = 10,
+    backend: BackendOption = "process",
+    ray_address: RayAddressOption = None,
 ) -> None:
     """Record datasets from the experts into HDF5 shards (resumable; see docs/DATASETS.md)."""
+    _check_backend(backend, ray_address)
     from crossformer_bench.data.datasets import get_dataset
     from crossformer_bench.data.format import DatasetError
     from crossformer_bench.data.generate import GenerateConfig, generate
@@ -561,8 +609,10 @@ def generate_cmd(
                     folder,
                     workers=workers,
                     progress=lambda done, total, t=task: bar.update(t, completed=done, total=total),
+                    backend=backend,
+                    address=ray_address,
                 )
-            except DatasetError as e:
+            except (DatasetError, RayUnavailable) as e:
                 err_console.print(f"[red]error:[/] {e}")
                 raise typer.Exit(1) from None
             rate = m["success_rate"]

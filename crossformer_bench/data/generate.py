@@ -1,4 +1,5 @@
-"""Generators: record a dataset from its envs' experts, in worker processes, shard by shard.
+"""Generators: record a dataset from its envs' experts, in worker processes or Ray tasks, shard by
+shard.
 
 The plan is fixed by the arguments alone, never by the number of workers (``episode_plan``):
 episode ``i`` of a dataset is recorded on env ``env_ids[i % n]``, in the variant its plan names
@@ -10,16 +11,21 @@ seeds succeed cannot skew the coverage. Episodes ``[j * K, (j + 1) * K)`` make s
 are written atomically and listed in the manifest as they finish, so a killed run leaves whole
 shards only, and rerunning the same command skips them and writes the rest. Seeds start far from
 the evaluation protocols' seed ranges, and navigation is recorded on the envs' procedural training
-layouts, never on the locations the evaluation scores.
+layouts, never on the locations the evaluation scores. On the Ray backend a shard is written on
+the worker's own disk and sent back whole: the driver checks its sha256 and writes it, so the
+folder is the same, byte for byte, as the process backend's.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import tempfile
 import zlib
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +56,7 @@ from crossformer_bench.data.format import (
 )
 from crossformer_bench.envs.nav.layouts import EVALUATION_LOCATIONS
 from crossformer_bench.fileio import atomic_write, config_diff
-from crossformer_bench.parallel import run_in_processes
+from crossformer_bench.parallel import check_backend, run_jobs
 from crossformer_bench.policies import ChunkExecutor
 from crossformer_bench.policies.scripted import ScriptedPolicy
 from crossformer_bench.spec import EMBODIMENTS, LANGUAGE_INSTRUCTION
@@ -226,6 +232,41 @@ def generate_shard(job: ShardJob) -> dict[str, Any]:
     }
 
 
+def shard_bytes(job: ShardJob) -> tuple[dict[str, Any], bytes]:
+    """Record shard ``job.index`` into a temp folder of this machine (a Ray worker may not see the
+    driver's disk); its manifest entry and the file's bytes, for the driver to write."""
+    with tempfile.TemporaryDirectory(prefix="crossformer-shard-") as tmp:
+        entry = generate_shard(replace(job, out=tmp))
+        return entry, (Path(tmp) / entry["file"]).read_bytes()
+
+
+def receive_shard(out: Path, entry: dict[str, Any], data: bytes) -> dict[str, Any]:
+    """Write a shard sent back by ``shard_bytes`` to ``out`` once its bytes match the sha256 its
+    entry names (else ``DatasetError``, and nothing is written); returns the entry.
+
+    Written as ``write_shard`` writes (a temp file beside it, fsynced, renamed), so a killed run
+    leaves no partial shard and the file gets the same permissions as the process backend's.
+    """
+    got = hashlib.sha256(data).hexdigest()
+    if got != entry["sha256"]:
+        raise DatasetError(
+            f"{entry['file']}: the shard received has sha256 {got}, its worker recorded "
+            f"{entry['sha256']}; nothing written, rerun to generate it again"
+        )
+    path = out / entry["file"]
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with tmp.open("wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return entry
+
+
 def _nested(counts: Mapping[tuple[str, str], int]) -> dict[str, dict[str, int]]:
     out: dict[str, dict[str, int]] = {}
     for (env_id, variant), n in sorted(counts.items()):
@@ -275,14 +316,20 @@ def generate(
     out: str | Path,
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    *,
+    backend: str = "process",
+    address: str | None = None,
 ) -> dict[str, Any]:
     """Generate (or finish) ``config.dataset`` in ``out``; returns the final manifest.
 
     ``progress(done_episodes, total_episodes)`` is called before the first new shard and after
-    each one. Statistics are computed once every shard is written.
+    each one. Statistics are computed once every shard is written. ``backend`` runs the workers
+    (``parallel.BACKENDS``: ``process``, or ``ray`` on the Ray at ``address``); it is not among
+    the arguments the manifest stores, so a folder started on one backend resumes on another.
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    check_backend(backend)
     if config.episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {config.episodes}")
     if config.noise < 0:
@@ -303,7 +350,7 @@ def generate(
     count = sum(s["episodes"] for s in manifest["shards"])
     if progress:
         progress(count, config.episodes)
-    for entry in _run(jobs, workers):
+    for entry in _run(jobs, workers, out, backend, address):
         manifest["shards"] = sorted([*manifest["shards"], entry], key=lambda s: s["index"])
         _totals(manifest)
         write_manifest(out, manifest)
@@ -333,11 +380,24 @@ def _totals(manifest: dict[str, Any]) -> None:
     manifest["success_rate"] = manifest["episodes"] / attempts if attempts else None
 
 
-def _run(jobs: list[ShardJob], workers: int):
+def _run(
+    jobs: list[ShardJob],
+    workers: int,
+    out: Path,
+    backend: str = "process",
+    address: str | None = None,
+):
+    """Yield the new shards' manifest entries as they finish, each shard in ``out`` by then: in
+    this process for one process worker, from a pool (which writes to ``out`` itself), or from Ray
+    tasks (whose shards the driver writes)."""
     if not jobs:
+        return
+    if backend == "ray":
+        for entry, data in run_jobs(shard_bytes, jobs, workers, backend, address):
+            yield receive_shard(out, entry, data)
         return
     if workers == 1:
         for job in jobs:
             yield generate_shard(job)
         return
-    yield from run_in_processes(generate_shard, jobs, workers)
+    yield from run_jobs(generate_shard, jobs, workers, backend, address)

@@ -1,4 +1,5 @@
-"""Runs evaluation episodes, serially or in worker processes, and resumes from ``episodes.jsonl``.
+"""Runs evaluation episodes, serially, in worker processes or on Ray, and resumes from
+``episodes.jsonl``.
 
 An output folder holds one run: ``run.json`` (policy, protocol, trials, checkpoint, image size,
 benchmark version) and ``episodes.jsonl`` (one finished episode a line, appended and flushed as
@@ -25,7 +26,7 @@ from filelock import FileLock, Timeout
 from crossformer_bench import __version__
 from crossformer_bench.evaluation.protocol import Protocol, get_protocol
 from crossformer_bench.fileio import atomic_write, config_diff
-from crossformer_bench.parallel import run_in_processes
+from crossformer_bench.parallel import check_backend, run_jobs
 from crossformer_bench.policies import ChunkExecutor, PolicyUnavailable, make_policy
 from crossformer_bench.spec import EnvSpec
 
@@ -175,6 +176,8 @@ def evaluate(
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
     record: str | Path | None = None,
+    backend: str = "process",
+    address: str | None = None,
 ) -> list[dict[str, Any]]:
     """Run every episode of ``plan(specs, protocol, config.trials)`` not yet in ``out_dir``.
 
@@ -182,10 +185,14 @@ def evaluate(
     env, whose ``entry_point`` the workers register). ``progress(done, total)`` is called once
     before the first new episode and after each one. The policy gets ``checkpoint=`` when the
     config names one. ``record`` names a folder for a rerun recording (``.rrd``) of each new
-    episode. Returns the planned episodes (old and new) in plan order.
+    episode. ``backend`` runs the workers (``parallel.BACKENDS``: ``process``, or ``ray`` on the Ray
+    at ``address``, see ``parallel.run_in_ray``); it is not part of the run's configuration, so a
+    run started on one backend resumes on another. Returns the planned episodes (old and new) in
+    plan order.
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    check_backend(backend)
     protocol = get_protocol(config.protocol)
     unbuilt = [s.id for s in specs if s.entry_point is None]
     if unbuilt:
@@ -194,10 +201,14 @@ def evaluate(
     out_dir.mkdir(parents=True, exist_ok=True)
     pairs = plan(specs, protocol, config.trials)
     with run_lock(out_dir):
-        return _run_plan(out_dir, pairs, config, workers, progress, record)
+        return _run_plan(
+            out_dir, pairs, config, workers, progress, record, backend=backend, address=address
+        )
 
 
-def _run_plan(out_dir, pairs, config, workers, progress, record) -> list[dict[str, Any]]:
+def _run_plan(
+    out_dir, pairs, config, workers, progress, record, *, backend="process", address=None
+) -> list[dict[str, Any]]:
     """``evaluate`` once the folder is held: check run.json, skip recorded episodes, run others."""
     check_config(out_dir, config)
     log = out_dir / EPISODES_FILE
@@ -208,7 +219,7 @@ def _run_plan(out_dir, pairs, config, workers, progress, record) -> list[dict[st
     if progress:
         progress(count, total)
     with log.open("a", encoding="utf-8") as f:
-        for record in _run_jobs(jobs, workers):
+        for record in _run_jobs(jobs, workers, backend, address):
             f.write(json.dumps(record) + "\n")
             f.flush()
             done[(record["env_id"], record["seed"])] = record
@@ -218,11 +229,12 @@ def _run_plan(out_dir, pairs, config, workers, progress, record) -> list[dict[st
     return [done[(spec.id, seed)] for spec, seed in pairs]
 
 
-def _run_jobs(jobs: list[Job], workers: int):
-    """Yield episode records as they finish: in this process for one worker, else in a pool."""
+def _run_jobs(jobs: list[Job], workers: int, backend: str = "process", address: str | None = None):
+    """Yield episode records as they finish: in this process for one process worker, else from
+    ``backend``'s workers (a pool, or Ray tasks)."""
     if not jobs:
         return
-    if workers == 1:
+    if workers == 1 and backend == "process":
         cache: dict[str, tuple[gym.Env, ChunkExecutor]] = {}
         try:
             for job in jobs:
@@ -230,7 +242,7 @@ def _run_jobs(jobs: list[Job], workers: int):
         finally:
             _close(cache)
         return
-    yield from run_in_processes(_worker_episode, jobs, workers)
+    yield from run_jobs(_worker_episode, jobs, workers, backend, address)
 
 
 # Each worker process keeps its envs (and the policy built for each) across episodes.
