@@ -455,6 +455,10 @@ def train_cmd(
     seed: Annotated[int, typer.Option(help="Training seed.")] = 0,
     device: Annotated[str, typer.Option(help="auto (CUDA if present), cpu or cuda.")] = "auto",
     resume: Annotated[bool, typer.Option(help="Continue the run in --out from last/.")] = False,
+    max_minutes: Annotated[
+        float | None,
+        typer.Option(min=0.01, help="Stop (validated) after this much training wall time."),
+    ] = None,
 ) -> None:
     """Train a learned policy on a data mixture (shared trainer; see README, "Training")."""
     from crossformer_bench.data.format import DatasetError
@@ -477,6 +481,7 @@ def train_cmd(
             workers=workers,
             seed=seed,
             device=device,
+            max_minutes=max_minutes,
         )
         run = train(cfg, resume=resume)
     except (ValueError, FileExistsError, FileNotFoundError, DatasetError) as e:
@@ -840,7 +845,16 @@ def references_cmd(
     protocol: Annotated[
         str, typer.Option(help=f"Evaluation protocol: {', '.join(PROTOCOLS)}.")
     ] = "paper",
-    suite: Annotated[str, typer.Option(help="Suite: paper, headroom or all.")] = "all",
+    suite: Annotated[
+        str, typer.Option(help="Suite: paper, headroom, all or one robot's (e.g. go1).")
+    ] = "all",
+    policies: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--policy",
+            help=f"Only these (repeatable; default all: {', '.join(REFERENCE_POLICIES)}).",
+        ),
+    ] = None,
     workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
     board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
 ) -> None:
@@ -848,7 +862,13 @@ def references_cmd(
     rows on the board, replacing older rows of theirs: the columns every results table shows."""
     if suite not in SUITES:
         raise typer.BadParameter(f"unknown suite {suite!r}; valid:{_valid(SUITES)}")
-    for policy in REFERENCE_POLICIES:
+    unknown = [p for p in policies or () if p not in REFERENCE_POLICIES]
+    if unknown:
+        raise typer.BadParameter(
+            f"not reference policies: {', '.join(unknown)}; valid:{_valid(REFERENCE_POLICIES)}",
+            param_hint="--policy",
+        )
+    for policy in [p for p in REFERENCE_POLICIES if not policies or p in policies]:
         name = f"{policy}-{protocol}-{suite}"
         out = Path("results") / "references" / name
         evaluate_cmd(

@@ -147,6 +147,17 @@ def test_configs_prints_parameter_counts():
     result = _run("configs")
     assert result.exit_code == 0, result.output
     assert "paper" in result.output and "116.88M" in result.output and "cpu" in result.output
+    assert "mlp" in result.output and "1.82M" in result.output
+
+
+def test_references_refuses_an_unknown_policy_and_suite(tmp_path):
+    board = str(tmp_path / "board")
+    result = _run("references", "--policy", "crossformer", "--board", board)
+    assert result.exit_code != 0 and "not reference policies: crossformer" in result.output
+    assert "mean-action" in result.output and "Traceback" not in result.output
+    result = _run("references", "--suite", "husky", "--board", board)
+    assert result.exit_code != 0 and "unknown suite 'husky'" in result.output
+    assert "go1" in result.output
 
 
 def test_crossformer_needs_a_checkpoint_and_refuses_a_foreign_one(tmp_path):
