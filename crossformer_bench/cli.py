@@ -202,6 +202,14 @@ def evaluate_cmd(
     workers: Annotated[
         int, typer.Option(min=1, help="Parallel workers (processes, or Ray tasks in flight).")
     ] = 1,
+    envs_per_worker: Annotated[
+        int,
+        typer.Option(
+            min=1,
+            help="Episodes of one env each worker runs side by side, with one batched policy "
+            "call a step (learned policies: one forward pass); the same episodes as 1.",
+        ),
+    ] = 1,
     image_size: Annotated[
         int | None,
         typer.Option(
@@ -302,6 +310,7 @@ def evaluate_cmd(
                 record=record,
                 backend=backend,
                 address=ray_address,
+                envs_per_worker=envs_per_worker,
             )
         except (RunConfigMismatch, EpisodeLogError, RunLocked, RayUnavailable) as e:
             err_console.print(f"[red]error:[/] {e}")

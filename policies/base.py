@@ -4,12 +4,18 @@ A policy predicts a chunk of actions ``(horizon, action_dim)`` for its embodimen
 ``ChunkExecutor`` turns chunks into one action per env step, either receding-horizon (run the
 first ``execute`` actions of each chunk, then ask again) or with ACT-style temporal ensembling
 (ask every step, average the overlapping predictions for the current step).
+
+A policy object holds one env's state (history, task); ``act_batch`` asks the policies of
+several envs at once, in one call of a class's ``Policy.act_batch`` for those that share a
+``batch_key`` (a learned policy: one model forward for all of them), so a loop stepping K envs
+runs its model at batch K.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections import deque
+from collections.abc import Hashable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -40,6 +46,21 @@ class Policy(ABC):
     def act(self, observation: dict[str, Any]) -> np.ndarray:
         """Return the next action chunk, shape ``(horizon, action_dim)``."""
 
+    def batch_key(self) -> Hashable | None:
+        """Policies (of one class) with the same key answer together in one ``act_batch`` call,
+        e.g. those sharing a model and a head; None, the default, never batches this one."""
+        return None
+
+    @classmethod
+    def act_batch(
+        cls, policies: Sequence[Policy], observations: Sequence[dict[str, Any]]
+    ) -> list[np.ndarray]:
+        """``policies[i].act(observations[i])`` for every i, as one call: each policy is one
+        env's, with its own state. The module's ``act_batch`` calls this with policies of this
+        class sharing one ``batch_key``; the default loops over ``act``, and a learned policy
+        overrides it to run one forward pass for all of them."""
+        return [p.act(o) for p, o in zip(policies, observations, strict=True)]
+
     def chunk_execution(self) -> dict[str, Any]:
         """``ChunkExecutor`` arguments for this policy's chunks; default: run each chunk whole."""
         return {"mode": "receding", "execute": None}
@@ -53,6 +74,42 @@ class PolicyUnavailable(RuntimeError):
     the runner records the episode as failed, with this message, and goes on."""
 
 
+def act_batch(
+    policies: Sequence[Policy],
+    observations: Sequence[dict[str, Any]],
+    errors: type[Exception] | tuple[type[Exception], ...] = (),
+) -> list[np.ndarray | Exception]:
+    """Each policy's ``act`` on its observation (one env each), the same chunks as calling them
+    one at a time: policies of one class sharing a ``batch_key`` answer in one call of their
+    class's ``act_batch`` (one model forward for a learned policy), the others one by one.
+
+    An exception of a type in ``errors`` raised for a policy is returned in its place (for every
+    policy of its group) instead of raised, so one unreachable remote policy fails one env.
+    """
+    if len(policies) != len(observations):
+        raise ValueError(f"{len(policies)} policies but {len(observations)} observations")
+    out: list[Any] = [None] * len(policies)
+    groups: dict[tuple[type[Policy], Hashable], list[int]] = {}
+    for i, policy in enumerate(policies):
+        key = policy.batch_key()
+        # A policy that does not batch is a group of its own, answered by its ``act``.
+        group = (type(policy), ("alone", i) if key is None else ("key", key))
+        groups.setdefault(group, []).append(i)
+    for (cls, (kind, _)), index in groups.items():
+        try:
+            if kind == "alone":
+                chunks = [policies[index[0]].act(observations[index[0]])]
+            else:
+                chunks = cls.act_batch(
+                    [policies[i] for i in index], [observations[i] for i in index]
+                )
+        except errors as e:
+            chunks = [e] * len(index)
+        for i, chunk in zip(index, chunks, strict=True):
+            out[i] = chunk
+    return out
+
+
 class ChunkExecutor:
     """Serves one action per step from a policy's chunks.
 
@@ -62,6 +119,10 @@ class ChunkExecutor:
     oldest prediction, as ACT does. Actions outside the action space are clipped to its bounds
     here, explicitly, and counted in ``clipped`` so a report can say how often a policy asked for
     more than the robot can do.
+
+    Called with an observation it queries the policy when it needs to and returns the action.
+    A loop over several envs asks each executor ``needs_query()``, computes the chunks of those
+    that do in one ``act_batch`` call, ``push``es them, then takes every ``next_action()``.
     """
 
     def __init__(
@@ -89,30 +150,42 @@ class ChunkExecutor:
         self._queue: deque[np.ndarray] = deque()
         self._history: list[tuple[int, np.ndarray]] = []
         self._t = 0
+        self._pushed = False
         self.clipped = 0
 
     def reset(self, task: dict[str, Any], seed: int | None = None) -> None:
         self.reset_queue()
         self.policy.reset(task, seed=seed)
 
-    def _chunk(self, observation: dict[str, Any]) -> np.ndarray:
-        chunk = np.asarray(self.policy.act(observation), dtype=np.float64)
+    def needs_query(self) -> bool:
+        """Whether this step's action needs a new chunk from the policy (``push`` it before
+        ``next_action``): receding when the queue is empty, ensemble every step."""
+        return self.mode == "ensemble" or not self._queue
+
+    def push(self, chunk: np.ndarray) -> None:
+        """Take in the policy's chunk for this step's observation: from ``policy.act`` here, or
+        computed outside (a batched call for several envs' executors)."""
+        chunk = np.asarray(chunk, dtype=np.float64)
         if chunk.ndim != 2 or chunk.shape[0] < 1 or chunk.shape[1] != self._dim:
             raise ValueError(
                 f"policy {self.policy.name!r} returned an action chunk of shape {chunk.shape}; "
                 f"expected (horizon >= 1, {self._dim})"
             )
-        return chunk
-
-    def __call__(self, observation: dict[str, Any]) -> np.ndarray:
         if self.mode == "receding":
-            if not self._queue:
-                chunk = self._chunk(observation)
-                n = len(chunk) if self.execute is None else min(self.execute, len(chunk))
-                self._queue.extend(chunk[:n])
+            n = len(chunk) if self.execute is None else min(self.execute, len(chunk))
+            self._queue.extend(chunk[:n])
+        else:
+            self._history.append((self._t, chunk))
+        self._pushed = True
+
+    def next_action(self) -> np.ndarray:
+        """This step's action from the chunks pushed so far, clipped; moves on one step."""
+        if self.needs_query() and not self._pushed:
+            raise RuntimeError("the executor needs a chunk this step: push one first")
+        self._pushed = False
+        if self.mode == "receding":
             action = self._queue.popleft()
         else:
-            self._history.append((self._t, self._chunk(observation)))
             self._history = [(s, c) for s, c in self._history if self._t - s < len(c)]
             preds = np.asarray([c[self._t - s] for s, c in self._history])
             weights = np.exp(-self.ensemble_k * np.arange(len(preds)))
@@ -124,6 +197,12 @@ class ChunkExecutor:
         return clipped.astype(self.policy.action_space.dtype).reshape(
             self.policy.action_space.shape
         )
+
+    def __call__(self, observation: dict[str, Any]) -> np.ndarray:
+        """This step's action, asking the policy for a chunk when one is needed."""
+        if self.needs_query():
+            self.push(self.policy.act(observation))
+        return self.next_action()
 
     def next_actions(self, observation: dict[str, Any]) -> np.ndarray:
         """Every action to run before the policy is queried again, shape ``(k, action_dim)``:

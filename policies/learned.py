@@ -12,6 +12,7 @@ config class and model class, and says whether its model reads the cameras and w
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -157,12 +158,49 @@ class CheckpointPolicy(Policy):
         head_mask = torch.tensor([[h == self.head for h in HEAD_NAMES]])
         return {"observation": obs, "task": self._task, "head_mask": head_mask}
 
-    @torch.no_grad()
-    def act(self, observation: dict[str, Any]) -> np.ndarray:
+    def batch_key(self) -> tuple:
+        """Policies of one model, head and inputs (one env id: cameras, proprio) stack their
+        batches along the batch dim."""
+        return (id(self.model), self.device, self.head, self.cameras, self.embodiment.proprio)
+
+    def _prepare(self, observation: dict[str, Any]) -> dict:
+        """Take in this step's observation (its step goals, the history) and return the model's
+        batch of one; ``act`` and ``act_batch`` share it."""
         for cam, key in spec.STEP_GOALS.items():
             if cam in self.cameras:
                 self._set_goal(cam, observation.get(key))
         self._history.append(self._frame(observation))
-        batch = to_device(self._batch(), self.device)
-        chunk = self.model.predict(batch, heads=[self.head])[self.head][0, -1]
-        return self.normalizer.unnormalize("actions", chunk.float().cpu().numpy())
+        return self._batch()
+
+    def _finish(self, chunks: torch.Tensor) -> np.ndarray:
+        """This env's chunk, unnormalised, from its row ``(k, chunk, action_dim)`` of the model's
+        output (the last readout step's)."""
+        return self.normalizer.unnormalize("actions", chunks[-1].float().cpu().numpy())
+
+    @torch.no_grad()
+    def act(self, observation: dict[str, Any]) -> np.ndarray:
+        batch = to_device(self._prepare(observation), self.device)
+        return self._finish(self.model.predict(batch, heads=[self.head])[self.head][0])
+
+    @classmethod
+    @torch.no_grad()
+    def act_batch(
+        cls, policies: Sequence[Policy], observations: Sequence[dict[str, Any]]
+    ) -> list[np.ndarray]:
+        """``act`` of each policy (one ``batch_key``) in one forward pass: their batches of one,
+        concatenated along the batch dim; each keeps its own history and task. On a CPU the
+        chunks equal ``act``'s to ~1e-7, not to the bit: a linear layer fed one row (the
+        CrossFormer's language projection, every MLP layer) runs a matrix-vector product that
+        sums in another order than the matrix product of K rows."""
+        batches = [p._prepare(o) for p, o in zip(policies, observations, strict=True)]
+        first = policies[0]
+        batch = to_device(_concat(batches), first.device)
+        chunks = first.model.predict(batch, heads=[first.head])[first.head]
+        return [p._finish(chunks[i]) for i, p in enumerate(policies)]
+
+
+def _concat(batches: list[Any]) -> Any:
+    """Nested dicts of tensors with batch dim 1, concatenated along it (one dict of K rows)."""
+    if isinstance(batches[0], dict):
+        return {k: _concat([b[k] for b in batches]) for k in batches[0]}
+    return torch.cat(batches)

@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
+from itertools import groupby
 from pathlib import Path
 from typing import Any
 
@@ -28,12 +29,17 @@ from crossformer_bench.evaluation.protocol import Protocol, get_protocol
 from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.parallel import check_backend, run_jobs
 from crossformer_bench.policies import ChunkExecutor, PolicyUnavailable, make_policy
+from crossformer_bench.policies.base import act_batch
 from crossformer_bench.spec import EnvSpec
 
 EPISODES_FILE = "episodes.jsonl"
 CONFIG_FILE = "run.json"
 LOCK_FILE = ".lock"
 HOLDER_FILE = ".lock.holder"
+
+# A worker's envs, each with the executor of the policy built for it, by (env id, slot): slot i
+# is the i-th env of a group of episodes run side by side (``envs_per_worker``).
+Cache = dict[tuple[str, int], tuple[gym.Env, ChunkExecutor]]
 
 
 class RunConfigMismatch(ValueError):
@@ -178,6 +184,7 @@ def evaluate(
     record: str | Path | None = None,
     backend: str = "process",
     address: str | None = None,
+    envs_per_worker: int = 1,
 ) -> list[dict[str, Any]]:
     """Run every episode of ``plan(specs, protocol, config.trials)`` not yet in ``out_dir``.
 
@@ -189,9 +196,19 @@ def evaluate(
     at ``address``, see ``parallel.run_in_ray``); it is not part of the run's configuration, so a
     run started on one backend resumes on another. Returns the planned episodes (old and new) in
     plan order.
+
+    ``envs_per_worker`` K > 1 runs up to K episodes of one env side by side in a worker (K env
+    instances stepped in lockstep), with one batched policy call a step for the envs that need
+    a chunk (``policies.base.act_batch``: one model forward for a learned policy). The records
+    are those of K = 1 (all but ``wall_s``), so it is not part of the run's configuration; a
+    learned policy's actions may differ from K = 1 in the last float bit (see
+    ``CheckpointPolicy.act_batch``). On a CUDA device, one worker holding the model and
+    batching all its envs is the point: run ``--workers 1 --envs-per-worker K``.
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
+    if envs_per_worker < 1:
+        raise ValueError(f"envs_per_worker must be >= 1, got {envs_per_worker}")
     check_backend(backend)
     protocol = get_protocol(config.protocol)
     unbuilt = [s.id for s in specs if s.entry_point is None]
@@ -202,12 +219,29 @@ def evaluate(
     pairs = plan(specs, protocol, config.trials)
     with run_lock(out_dir):
         return _run_plan(
-            out_dir, pairs, config, workers, progress, record, backend=backend, address=address
+            out_dir,
+            pairs,
+            config,
+            workers,
+            progress,
+            record,
+            backend=backend,
+            address=address,
+            envs_per_worker=envs_per_worker,
         )
 
 
 def _run_plan(
-    out_dir, pairs, config, workers, progress, record, *, backend="process", address=None
+    out_dir,
+    pairs,
+    config,
+    workers,
+    progress,
+    record,
+    *,
+    backend="process",
+    address=None,
+    envs_per_worker=1,
 ) -> list[dict[str, Any]]:
     """``evaluate`` once the folder is held: check run.json, skip recorded episodes, run others."""
     check_config(out_dir, config)
@@ -219,7 +253,7 @@ def _run_plan(
     if progress:
         progress(count, total)
     with log.open("a", encoding="utf-8") as f:
-        for record in _run_jobs(jobs, workers, backend, address):
+        for record in _run_jobs(jobs, workers, backend, address, envs_per_worker):
             f.write(json.dumps(record) + "\n")
             f.flush()
             done[(record["env_id"], record["seed"])] = record
@@ -229,13 +263,34 @@ def _run_plan(
     return [done[(spec.id, seed)] for spec, seed in pairs]
 
 
-def _run_jobs(jobs: list[Job], workers: int, backend: str = "process", address: str | None = None):
+def _run_jobs(
+    jobs: list[Job],
+    workers: int,
+    backend: str = "process",
+    address: str | None = None,
+    envs_per_worker: int = 1,
+):
     """Yield episode records as they finish: in this process for one process worker, else from
-    ``backend``'s workers (a pool, or Ray tasks)."""
+    ``backend``'s workers (a pool, or Ray tasks). With ``envs_per_worker`` K > 1 a worker's unit
+    of work is a group of up to K episodes of one env (``group_jobs``), its records yielded
+    together."""
     if not jobs:
         return
+    if envs_per_worker > 1:
+        groups = group_jobs(jobs, envs_per_worker)
+        if workers == 1 and backend == "process":
+            cache: Cache = {}
+            try:
+                for group in groups:
+                    yield from run_episodes(group, cache)
+            finally:
+                _close(cache)
+            return
+        for records in run_jobs(_worker_episodes, groups, workers, backend, address):
+            yield from records
+        return
     if workers == 1 and backend == "process":
-        cache: dict[str, tuple[gym.Env, ChunkExecutor]] = {}
+        cache = {}
         try:
             for job in jobs:
                 yield run_episode(job, cache)
@@ -245,15 +300,28 @@ def _run_jobs(jobs: list[Job], workers: int, backend: str = "process", address: 
     yield from run_jobs(_worker_episode, jobs, workers, backend, address)
 
 
+def group_jobs(jobs: Sequence[Job], k: int) -> list[list[Job]]:
+    """The jobs, in order, cut into groups of up to ``k`` consecutive jobs of the same env."""
+    groups = []
+    for _, same in groupby(jobs, key=lambda job: job.spec):
+        same = list(same)
+        groups.extend(same[i : i + k] for i in range(0, len(same), k))
+    return groups
+
+
 # Each worker process keeps its envs (and the policy built for each) across episodes.
-_WORKER_CACHE: dict[str, tuple[gym.Env, ChunkExecutor]] = {}
+_WORKER_CACHE: Cache = {}
 
 
 def _worker_episode(job: Job) -> dict[str, Any]:
     return run_episode(job, _WORKER_CACHE)
 
 
-def run_episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[str, Any]:
+def _worker_episodes(jobs: list[Job]) -> list[dict[str, Any]]:
+    return run_episodes(jobs, _WORKER_CACHE)
+
+
+def run_episode(job: Job, cache: Cache) -> dict[str, Any]:
     """Run one episode: reset env and policy with the episode seed, step until it ends.
 
     The record keeps the final step's ``info["episode_metrics"]`` under ``metrics`` (e.g. the
@@ -268,9 +336,11 @@ def run_episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> di
         raise EpisodeFailed(f"{job.spec.id} seed {job.seed}: {type(e).__name__}: {e}") from e
 
 
-def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[str, Any]:
+def _slot(job: Job, slot: int, cache: Cache) -> tuple[gym.Env, ChunkExecutor]:
+    """The env ``slot`` of ``job``'s env id in this worker, and its policy's executor, built on
+    first use."""
     spec, cfg = job.spec, job.config
-    if spec.id not in cache:
+    if (spec.id, slot) not in cache:
         if spec.id not in gym.registry:
             gym.register(
                 spec.id, entry_point=spec.entry_point, max_episode_steps=spec.max_episode_steps
@@ -280,8 +350,16 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         if cfg.url:
             kwargs["url"] = cfg.url
         policy = make_policy(cfg.policy, env, **kwargs)
-        cache[spec.id] = (env, ChunkExecutor(policy, **policy.chunk_execution()))
-    env, executor = cache[spec.id]
+        cache[(spec.id, slot)] = (env, ChunkExecutor(policy, **policy.chunk_execution()))
+    return cache[(spec.id, slot)]
+
+
+# The final info of an episode whose policy stopped answering.
+_UNAVAILABLE = {"is_success": False, "score": 0.0}
+
+
+def _episode(job: Job, cache: Cache) -> dict[str, Any]:
+    env, executor = _slot(job, 0, cache)
     start = time.perf_counter()
     obs, info = env.reset(seed=job.seed)
     executor.reset(info["task"], seed=job.seed)
@@ -291,7 +369,7 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
         try:
             action = executor(obs)
         except PolicyUnavailable as e:  # a remote policy gone: the episode fails, the run goes on
-            error, info = str(e), {"is_success": False, "score": 0.0}
+            error, info = str(e), dict(_UNAVAILABLE)
             break
         if recorder:
             recorder.step(steps, obs, action, info)
@@ -300,20 +378,109 @@ def _episode(job: Job, cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> dict[
     if recorder:
         recorder.step(steps, obs, None, info)
         recorder.close()
+    return _record(job, info, steps, time.perf_counter() - start, executor.clipped, error)
+
+
+class _Episode:
+    """One env's episode in a group run side by side (``run_episodes``)."""
+
+    def __init__(self, job: Job, env: gym.Env, executor: ChunkExecutor):
+        self.job, self.env, self.executor = job, env, executor
+        self.start = time.perf_counter()
+        self.obs, self.info = env.reset(seed=job.seed)
+        executor.reset(self.info["task"], seed=job.seed)
+        self.recorder = _recorder(job, self.info) if job.record else None
+        self.steps, self.done, self.error, self.wall_s = 0, False, None, 0.0
+
+    def step(self) -> None:
+        action = self.executor.next_action()
+        if self.recorder:
+            self.recorder.step(self.steps, self.obs, action, self.info)
+        self.obs, _, terminated, truncated, self.info = self.env.step(action)
+        self.steps += 1
+        if terminated or truncated:
+            self.finish()
+
+    def fail(self, error: PolicyUnavailable) -> None:
+        self.error, self.info = str(error), dict(_UNAVAILABLE)
+        self.finish()
+
+    def finish(self) -> None:
+        self.done, self.wall_s = True, time.perf_counter() - self.start
+        if self.recorder:
+            self.recorder.step(self.steps, self.obs, None, self.info)
+            self.recorder.close()
+
+    def record(self) -> dict[str, Any]:
+        return _record(
+            self.job, self.info, self.steps, self.wall_s, self.executor.clipped, self.error
+        )
+
+
+def run_episodes(jobs: Sequence[Job], cache: Cache) -> list[dict[str, Any]]:
+    """Run the episodes of ``jobs`` (one env id) side by side, one env instance each (slots
+    0..K-1 of ``cache``), and return their records in job order, as ``run_episode`` would.
+
+    Every env is reset with its own seed, then all unfinished ones step in lockstep: the
+    executors that need a chunk this step get it from one ``act_batch`` call; an env that ends
+    waits for the others. A failure is re-raised as ``EpisodeFailed`` naming the env and the
+    seeds of the episodes it hit.
+    """
+    current = list(jobs)
+    try:
+        episodes = []
+        for slot, job in enumerate(jobs):
+            current = [job]
+            episodes.append(_Episode(job, *_slot(job, slot, cache)))
+        live = [e for e in episodes if not e.done]
+        while live:
+            ask = [e for e in live if e.executor.needs_query()]
+            current = [e.job for e in ask]
+            chunks = act_batch(
+                [e.executor.policy for e in ask], [e.obs for e in ask], errors=PolicyUnavailable
+            )
+            for e, chunk in zip(ask, chunks, strict=True):
+                current = [e.job]
+                if isinstance(chunk, PolicyUnavailable):
+                    e.fail(chunk)  # a remote policy gone: this episode fails, the others go on
+                else:
+                    e.executor.push(chunk)
+            for e in live:
+                if not e.done:
+                    current = [e.job]
+                    e.step()
+            live = [e for e in live if not e.done]
+    except Exception as e:
+        seeds = ", ".join(str(job.seed) for job in current)
+        which = "seed" if len(current) == 1 else "seeds"
+        raise EpisodeFailed(f"{jobs[0].spec.id} {which} {seeds}: {type(e).__name__}: {e}") from e
+    return [e.record() for e in episodes]
+
+
+def _record(
+    job: Job,
+    info: dict[str, Any],
+    steps: int,
+    wall_s: float,
+    clipped: int,
+    error: str | None,
+) -> dict[str, Any]:
+    """The ``episodes.jsonl`` line of a finished episode from its final ``info``."""
+    cfg = job.config
     partial = info.get("partial_success")
     extra = {} if error is None else {"error": error}
     return {
-        "env_id": spec.id,
+        "env_id": job.spec.id,
         "seed": job.seed,
         "success": bool(info.get("is_success", False)),
         "score": float(info["score"]),
         "steps": steps,
-        "wall_s": round(time.perf_counter() - start, 4),
+        "wall_s": round(wall_s, 4),
         "policy": cfg.policy,
         "protocol": cfg.protocol,
         "partial_success": None if partial is None else bool(partial),
         "diverged": info.get("diverged"),
-        "clipped_steps": executor.clipped,
+        "clipped_steps": clipped,
         "metrics": _jsonable(info.get("episode_metrics", {})),
         **extra,
     }
@@ -345,7 +512,7 @@ def _jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _close(cache: dict[str, tuple[gym.Env, ChunkExecutor]]) -> None:
+def _close(cache: Cache) -> None:
     for env, executor in cache.values():
         executor.policy.close()
         env.close()

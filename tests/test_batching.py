@@ -1,0 +1,339 @@
+"""Batched policy inference across envs: ``act_batch`` (one model forward for K envs, each with
+its own state), the executor's query/push/next_action split, and ``envs_per_worker`` giving the
+records of one env at a time."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from toy_env import TOY_SPEC
+from typer.testing import CliRunner
+
+from crossformer_bench.cli import app
+from crossformer_bench.data.generate import GenerateConfig, generate
+from crossformer_bench.evaluation import RunConfig, evaluate, runner
+from crossformer_bench.evaluation.protocol import get_protocol
+from crossformer_bench.evaluation.runner import EPISODES_FILE, group_jobs, plan
+from crossformer_bench.policies import ChunkExecutor, Policy, PolicyUnavailable
+from crossformer_bench.policies.base import act_batch
+from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
+from crossformer_bench.spec import ENVS
+from crossformer_bench.training import TrainConfig, train
+
+CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
+SPOON = "CrossFormer/WidowX-SpoonOnCloth-v0"
+
+
+@pytest.fixture(scope="module")
+def ckpt(tmp_path_factory):
+    """A tiny CrossFormer trained for 10 steps on 4 generated WidowX episodes at 16 px."""
+    root = tmp_path_factory.mktemp("data")
+    generate(GenerateConfig("widowx_sim", 4, image_size=16), root / "widowx_sim")
+    out = tmp_path_factory.mktemp("run") / "tiny"
+    cfg = TrainConfig(
+        out=str(out),
+        data=str(root),
+        config="tiny",
+        steps=10,
+        batch_size=4,
+        warmup=2,
+        val_every=10,
+        val_batches=1,
+        log_every=5,
+        workers=0,
+    )
+    train(cfg)
+    return str(out / "best")
+
+
+def _strip(episodes):
+    return [{k: v for k, v in e.items() if k != "wall_s"} for e in episodes]
+
+
+def _lines(out):
+    return [json.loads(line) for line in (out / EPISODES_FILE).read_text().splitlines()]
+
+
+class _Counting(Policy):
+    """Chunk [[t, t], [t+1, t+1], [t+2, t+2]] * 0.1 + the observation's ``x``; t counts calls."""
+
+    name = "counting"
+
+    def __init__(self, env=None, horizon=3):
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.horizon, self.calls = horizon, 0
+
+    def reset(self, task, seed=None):
+        self.calls = 0
+
+    def act(self, observation):
+        base = self.calls
+        self.calls += 1
+        chunk = 0.1 * np.repeat(np.arange(base, base + self.horizon)[:, None], 2, axis=1)
+        return chunk + observation.get("x", 0.0)
+
+
+# -- (a) envs_per_worker gives the records of one env at a time ------------------------------
+
+
+def test_scripted_records_are_the_same_with_three_envs_per_worker(tmp_path):
+    specs = [ENVS[CARROT], ENVS[SPOON]]
+    cfg = RunConfig("scripted", "paper", trials=3, image_size=16)
+    one = evaluate(specs, cfg, tmp_path / "one")
+    three = evaluate(specs, cfg, tmp_path / "three", envs_per_worker=3)
+    assert [(e["env_id"], e["seed"]) for e in three] == [(s.id, i) for s in specs for i in range(3)]
+    assert _strip(three) == _strip(one)
+    assert sorted(map(json.dumps, _strip(_lines(tmp_path / "three")))) == sorted(
+        map(json.dumps, _strip(one))
+    )
+
+
+def test_groups_resume_and_go_through_the_worker_backend(monkeypatch, tmp_path):
+    cfg = RunConfig("random", "paper", trials=7, image_size=8)
+    one = evaluate([TOY_SPEC], cfg, tmp_path / "one")
+    units = []
+
+    def serial(fn, jobs, workers, backend="process", address=None):  # a pool without processes
+        for job in jobs:
+            units.append([j.seed for j in job])
+            yield fn(job)
+
+    monkeypatch.setattr(runner, "run_jobs", serial)
+    out = tmp_path / "three"
+    three = evaluate([TOY_SPEC], cfg, out, workers=2, envs_per_worker=3)
+    assert units == [[0, 1, 2], [3, 4, 5], [6]]
+    assert _strip(three) == _strip(one)
+    kept = [e for e in _lines(out) if e["seed"] not in (1, 4, 5)]
+    (out / EPISODES_FILE).write_text("".join(json.dumps(e) + "\n" for e in kept))
+    units.clear()
+    again = evaluate([TOY_SPEC], cfg, out, workers=2, envs_per_worker=2)
+    assert units == [[1, 4], [5]] and [e["seed"] for e in _lines(out)][-3:] == [1, 4, 5]
+    assert _strip(again) == _strip(one)
+
+
+def test_a_policy_gone_mid_episode_fails_that_episode_alone_and_groups_record(
+    monkeypatch, tmp_path
+):
+    make = runner.make_policy
+
+    def flaky(name, env, **kwargs):  # seed 1's policy stops answering at its third call
+        policy = make(name, env, **kwargs)
+        reset, act = policy.reset, policy.act
+
+        def on_reset(task, seed=None):
+            policy.seed, policy.calls = seed, 0
+            reset(task, seed=seed)
+
+        def on_act(observation):
+            policy.calls += 1
+            if policy.seed == 1 and policy.calls == 3:
+                raise PolicyUnavailable("the server went away")
+            return act(observation)
+
+        policy.reset, policy.act = on_reset, on_act
+        return policy
+
+    monkeypatch.setattr(runner, "make_policy", flaky)
+    cfg = RunConfig("scripted", "paper", trials=3, image_size=8)
+    one = evaluate([TOY_SPEC], cfg, tmp_path / "one")
+    rec = tmp_path / "rrd"
+    three = evaluate([TOY_SPEC], cfg, tmp_path / "three", envs_per_worker=3, record=rec)
+    assert _strip(three) == _strip(one)
+    assert three[1]["error"] == "the server went away" and three[1]["steps"] == 2
+    assert [e.get("error") for e in three[::2]] == [None, None] and three[0]["success"]
+    name = TOY_SPEC.id.split("/")[-1]
+    assert sorted(p.name for p in rec.iterdir()) == [f"{name}_seed{s}.rrd" for s in range(3)]
+
+
+def test_group_jobs_cuts_each_env_into_groups_of_k():
+    specs = [ENVS[CARROT], ENVS[SPOON]]
+    cfg = RunConfig("scripted", "paper", trials=5)
+    jobs = [runner.Job(s, seed, cfg) for s, seed in plan(specs, get_protocol("paper"), 5)]
+    groups = group_jobs(jobs, 2)
+    assert [[(j.spec.id, j.seed) for j in g] for g in groups] == [
+        [(CARROT, 0), (CARROT, 1)],
+        [(CARROT, 2), (CARROT, 3)],
+        [(CARROT, 4)],
+        [(SPOON, 0), (SPOON, 1)],
+        [(SPOON, 2), (SPOON, 3)],
+        [(SPOON, 4)],
+    ]
+
+
+# -- (b), (c) act_batch over learned policies --------------------------------------------------
+
+
+def _observations(env, seed, n):
+    """``n`` observations of an episode from ``seed`` under a fixed action sequence."""
+    obs, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    seen = [obs]
+    for _ in range(n - 1):
+        obs, *_ = env.step(rng.uniform(env.action_space.low, env.action_space.high))
+        seen.append(obs)
+    return info["task"], seen
+
+
+def test_act_batch_equals_one_act_per_env_at_different_points_of_their_episodes(ckpt):
+    k, n = 3, 5
+    envs = [gym.make(CARROT, image_size=16) for _ in range(k)]
+    episodes = [_observations(env, seed, n) for seed, env in enumerate(envs)]
+    alone = [CrossFormerPolicy(env, ckpt) for env in envs]
+    batched = [CrossFormerPolicy(env, ckpt) for env in envs]
+    assert len({p.batch_key() for p in batched}) == 1
+    for i, (task, _) in enumerate(episodes):
+        alone[i].reset(task, seed=i)
+        batched[i].reset(task, seed=i)
+    want = [[p.act(o) for o in obs] for p, (_, obs) in zip(alone, episodes, strict=True)]
+    # Env i joins at step i, so the batch holds histories of different lengths (window 2:
+    # the first frame padded, then full).
+    got: list[list[np.ndarray]] = [[] for _ in range(k)]
+    for t in range(n + k - 1):
+        live = [i for i in range(k) if 0 <= t - i < n]
+        chunks = act_batch([batched[i] for i in live], [episodes[i][1][t - i] for i in live])
+        for i, chunk in zip(live, chunks, strict=True):
+            got[i].append(chunk)
+    # Not bit-identical on a CPU: the language projection (B, 384) -> (B, d) is a matrix-vector
+    # product at B = 1 and a matrix product at B > 1, which sum in another order (last-bit
+    # differences, ~1e-7); every other layer gives the same bits. Hence the tolerance.
+    for i in range(k):
+        for a, b in zip(want[i], got[i], strict=True):
+            assert a.dtype == b.dtype == np.float32 and a.shape == b.shape
+            np.testing.assert_allclose(b, a, rtol=1e-5, atol=1e-6)
+    for env in envs:
+        env.close()
+
+
+class _CountPredict:
+    """Wraps a model's ``predict``, recording each call's batch size."""
+
+    def __init__(self, model):
+        self.predict, self.sizes = model.predict, []
+
+    def __call__(self, batch, heads=None):
+        self.sizes.append(int(batch["head_mask"].shape[0]))
+        return self.predict(batch, heads=heads)
+
+
+def test_act_batch_runs_one_model_forward_for_k_envs(ckpt, monkeypatch):
+    model = CrossFormerPolicy.load_model(ckpt)[1]
+    env = gym.make(CARROT, image_size=16)
+    policies = [CrossFormerPolicy(env, ckpt) for _ in range(3)]
+    obs, info = env.reset(seed=0)
+    for p in policies:
+        p.reset(info["task"], seed=0)
+    counter = _CountPredict(model)
+    monkeypatch.setattr(model, "predict", counter)
+    act_batch(policies, [obs] * 3)
+    assert counter.sizes == [3]
+    env.close()
+
+
+def test_crossformer_records_are_the_same_with_three_envs_per_worker_one_forward_a_step(
+    ckpt, monkeypatch, tmp_path
+):
+    model = CrossFormerPolicy.load_model(ckpt)[1]  # the one the runner's policies share
+    counter = _CountPredict(model)
+    monkeypatch.setattr(model, "predict", counter)
+    cfg = RunConfig("crossformer", "paper", trials=3, checkpoint=ckpt, image_size=16)
+    one = evaluate([ENVS[CARROT]], cfg, tmp_path / "one")
+    assert set(counter.sizes) == {1} and all(e["steps"] > 0 for e in one)
+    per_episode = [-(-e["steps"] // 4) for e in one]  # receding, 4 actions a chunk
+    assert len(counter.sizes) == sum(per_episode)
+    counter.sizes = []
+    three = evaluate([ENVS[CARROT]], cfg, tmp_path / "three", envs_per_worker=3)
+    assert [e["seed"] for e in three] == [0, 1, 2]
+    assert _strip(three) == _strip(one)
+    # One forward a step for the envs still running: all three, then fewer as episodes end.
+    assert counter.sizes == [sum(q > t for q in per_episode) for t in range(max(per_episode))]
+
+
+# -- (d) the default: one act per policy; the executor's split --------------------------------
+
+
+def test_a_policy_that_does_not_batch_is_asked_with_act_one_by_one():
+    policies, twins = [_Counting() for _ in range(3)], [_Counting() for _ in range(3)]
+    policies[1].calls = twins[1].calls = 5
+    observations = [{"x": 0.0}, {"x": 0.5}, {"x": -0.5}]
+    chunks = act_batch(policies, observations)
+    for twin, obs, chunk in zip(twins, observations, chunks, strict=True):
+        np.testing.assert_array_equal(chunk, twin.act(obs))
+    assert [p.calls for p in policies] == [1, 6, 1]
+
+
+def test_a_batching_policy_without_its_own_act_batch_loops_over_act():
+    class Keyed(_Counting):
+        def batch_key(self):
+            return "shared"
+
+    calls = []
+
+    class Logged(Keyed):
+        def act(self, observation):
+            calls.append(observation["x"])
+            return super().act(observation)
+
+    policies = [Logged(), Logged(), _Counting()]
+    chunks = act_batch(policies, [{"x": 0.1}, {"x": 0.2}, {"x": 0.3}])
+    assert calls == [0.1, 0.2]
+    for chunk, x in zip(chunks, (0.1, 0.2, 0.3), strict=True):
+        np.testing.assert_allclose(chunk[0], [x, x])
+
+
+def test_an_unavailable_policy_fails_only_its_own_env():
+    class Gone(_Counting):
+        def act(self, observation):
+            raise PolicyUnavailable("server gone")
+
+    policies = [_Counting(), Gone(), _Counting()]
+    chunks = act_batch(policies, [{}] * 3, errors=PolicyUnavailable)
+    assert isinstance(chunks[1], PolicyUnavailable) and chunks[0].shape == chunks[2].shape == (3, 2)
+    with pytest.raises(PolicyUnavailable):
+        act_batch(policies, [{}] * 3)
+    with pytest.raises(ValueError, match="2 policies but 1 observations"):
+        act_batch(policies[:2], [{}])
+
+
+@pytest.mark.parametrize("mode", ["receding", "ensemble"])
+def test_needs_query_push_next_action_equals_calling_the_executor(mode):
+    called = ChunkExecutor(_Counting(), mode=mode, execute=2, ensemble_k=0.3)
+    split = ChunkExecutor(_Counting(), mode=mode, execute=2, ensemble_k=0.3)
+    called.reset({})
+    split.reset({})
+    queries = []
+    for t in range(7):
+        obs = {"x": 0.05 * t}
+        a = called(obs)
+        queries.append(split.needs_query())
+        if queries[-1]:
+            split.push(split.policy.act(obs))
+        np.testing.assert_array_equal(a, split.next_action())
+    assert queries == ([True] * 7 if mode == "ensemble" else [True, False] * 3 + [True])
+    assert called.policy.calls == split.policy.calls
+
+
+def test_next_action_without_the_chunk_it_needs_is_an_error():
+    ex = ChunkExecutor(_Counting(), execute=1)
+    ex.reset({})
+    with pytest.raises(RuntimeError, match="push one first"):
+        ex.next_action()
+    with pytest.raises(ValueError, match="action chunk of shape"):
+        ex.push(np.zeros((2, 3)))
+
+
+# -- (e) bad input -----------------------------------------------------------------------------
+
+
+def test_fewer_than_one_env_per_worker_is_refused(tmp_path):
+    cfg = RunConfig("scripted", "paper", image_size=8)
+    with pytest.raises(ValueError, match="envs_per_worker must be >= 1, got 0"):
+        evaluate([TOY_SPEC], cfg, tmp_path / "run", envs_per_worker=0)
+    assert not (tmp_path / "run").exists()
+    args = ["evaluate", "--policy", "scripted", "--suite", CARROT, "--envs-per-worker", "0"]
+    env = {"COLUMNS": "200", "TERMINAL_WIDTH": "200"}
+    result = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "cli")], env=env)
+    assert result.exit_code != 0 and "--envs-per-worker" in result.output
+    assert not (tmp_path / "cli").exists()
