@@ -123,16 +123,17 @@ def main() -> None:
     path.write_text(json.dumps(earlier | results, indent=2) + "\n")  # other families kept
     refs = reference_scores(leaderboard.read_board(), "extended")
     print("\nreference BC, one small policy a family (results.json: steps, wall time)")
-    print("| row | family | policy | BC score [95% CI] (trials) | " + " | ".join(refs) + " |")
-    print("| --- | --- | --- | --- |" + " --- |" * len(refs))
+    print(
+        "| " + " | ".join(["row", "family", "policy", "BC score [95% CI] (trials)", *refs]) + " |"
+    )
+    print("|" + " --- |" * (4 + len(refs)))
     for family, res in results.items():
         for env_id, r in res["rows"].items():
             ci = f" [{r['ci'][0]:.2f}, {r['ci'][1]:.2f}]" if r["ci"] else ""
             cells = [f"{refs[p][env_id].score:.2f}" if env_id in refs[p] else "" for p in refs]
-            print(
-                f"| {env_id} | {family} | {res['policy']}/{res['config']} | "
-                f"{r['score']:.2f}{ci} ({r['trials']}) | " + " | ".join(cells) + " |"
-            )
+            score = f"{r['score']:.2f}{ci} ({r['trials']})"
+            policy = f"{res['policy']}/{res['config']}"
+            print("| " + " | ".join([env_id, family, policy, score, *cells]) + " |")
 
 
 if __name__ == "__main__":
