@@ -117,6 +117,7 @@ def _naps(seconds: float) -> float:
     return seconds
 
 
+@pytest.mark.slow  # about 7-11 s; the default run stays under 10 minutes
 def test_stopping_early_cancels_the_running_tasks_and_leaves_a_callers_ray(importable_here):
     ray.init(address="local", num_cpus=2, include_dashboard=False, logging_level="WARNING")
     try:
@@ -132,6 +133,7 @@ def test_stopping_early_cancels_the_running_tasks_and_leaves_a_callers_ray(impor
         ray.shutdown()
 
 
+@pytest.mark.slow  # about 7-11 s; the default run stays under 10 minutes
 def test_a_raising_job_is_its_own_error_not_retried(tmp_path):
     cfg = RunConfig("scripted", "paper", trials=1, checkpoint="/no/such.ckpt", image_size=16)
     with pytest.raises(EpisodeFailed, match=f"{WIDOWX[0]} seed 0: TypeError"):
@@ -178,6 +180,7 @@ def test_unknown_backend_and_missing_ray_or_cluster_are_clear_errors(tmp_path, m
     assert result.exit_code == 2 and "pip install" in result.output
 
 
+@pytest.mark.slow  # about 7-11 s; the default run stays under 10 minutes
 def test_an_interrupted_pool_run_finishes_on_ray_with_each_episode_once(process_run, tmp_path):
     out, specs = tmp_path / "run", [ENVS[i] for i in WIDOWX]
 
