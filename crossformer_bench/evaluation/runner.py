@@ -276,28 +276,17 @@ def _run_jobs(
     together."""
     if not jobs:
         return
-    if envs_per_worker > 1:
-        groups = group_jobs(jobs, envs_per_worker)
-        if workers == 1 and backend == "process":
-            cache: Cache = {}
-            try:
-                for group in groups:
-                    yield from run_episodes(group, cache)
-            finally:
-                _close(cache)
-            return
-        for records in run_jobs(_worker_episodes, groups, workers, backend, address):
-            yield from records
-        return
+    groups = group_jobs(jobs, envs_per_worker)
     if workers == 1 and backend == "process":
-        cache = {}
+        cache: Cache = {}
         try:
-            for job in jobs:
-                yield run_episode(job, cache)
+            for group in groups:
+                yield from run_episodes(group, cache)
         finally:
             _close(cache)
         return
-    yield from run_jobs(_worker_episode, jobs, workers, backend, address)
+    for records in run_jobs(_worker_episodes, groups, workers, backend, address):
+        yield from records
 
 
 def group_jobs(jobs: Sequence[Job], k: int) -> list[list[Job]]:
@@ -313,10 +302,6 @@ def group_jobs(jobs: Sequence[Job], k: int) -> list[list[Job]]:
 _WORKER_CACHE: Cache = {}
 
 
-def _worker_episode(job: Job) -> dict[str, Any]:
-    return run_episode(job, _WORKER_CACHE)
-
-
 def _worker_episodes(jobs: list[Job]) -> list[dict[str, Any]]:
     return run_episodes(jobs, _WORKER_CACHE)
 
@@ -330,10 +315,7 @@ def run_episode(job: Job, cache: Cache) -> dict[str, Any]:
     A failure is re-raised as ``EpisodeFailed`` naming the env and seed, so a crash in a worker
     process says which episode to rerun.
     """
-    try:
-        return _episode(job, cache)
-    except Exception as e:
-        raise EpisodeFailed(f"{job.spec.id} seed {job.seed}: {type(e).__name__}: {e}") from e
+    return run_episodes([job], cache)[0]
 
 
 def _slot(job: Job, slot: int, cache: Cache) -> tuple[gym.Env, ChunkExecutor]:
@@ -356,29 +338,6 @@ def _slot(job: Job, slot: int, cache: Cache) -> tuple[gym.Env, ChunkExecutor]:
 
 # The final info of an episode whose policy stopped answering.
 _UNAVAILABLE = {"is_success": False, "score": 0.0}
-
-
-def _episode(job: Job, cache: Cache) -> dict[str, Any]:
-    env, executor = _slot(job, 0, cache)
-    start = time.perf_counter()
-    obs, info = env.reset(seed=job.seed)
-    executor.reset(info["task"], seed=job.seed)
-    recorder = _recorder(job, info) if job.record else None
-    steps, terminated, truncated, error = 0, False, False, None
-    while not (terminated or truncated):
-        try:
-            action = executor(obs)
-        except PolicyUnavailable as e:  # a remote policy gone: the episode fails, the run goes on
-            error, info = str(e), dict(_UNAVAILABLE)
-            break
-        if recorder:
-            recorder.step(steps, obs, action, info)
-        obs, _, terminated, truncated, info = env.step(action)
-        steps += 1
-    if recorder:
-        recorder.step(steps, obs, None, info)
-        recorder.close()
-    return _record(job, info, steps, time.perf_counter() - start, executor.clipped, error)
 
 
 class _Episode:
