@@ -35,6 +35,11 @@ TINY = {
         + ["--trials", "2", "--workers", "1", "--config", "tiny", "--image-size", "16"],
         "reference BC",
     ),
+    "proprio_tokens.py": (
+        ["--data", "{data}", "--root", "{data}/tok", "--dataset", "aloha_sim", "--steps", "2"]
+        + ["--config", "tiny", "--hidden", "4"],
+        "per-scalar MLP (4)",
+    ),
     "remote_latency.py": (["--calls", "3", "--image-size", "16"], "remote / in process"),
     "soak.py": (
         ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],
@@ -47,6 +52,7 @@ TINY = {
 def data(tmp_path_factory):
     root = tmp_path_factory.mktemp("bench_data")
     generate(GenerateConfig("widowx_sim", 3, image_size=16), root / "widowx_sim")
+    generate(GenerateConfig("aloha_sim", 3, image_size=16), root / "aloha_sim")
     return root
 
 

@@ -30,6 +30,7 @@ from crossformer_bench.policies.crossformer.modeling import (
     example_batch,
     parameter_count,
 )
+from crossformer_bench.policies.crossformer.tokenizers import ProprioTokenizer
 from crossformer_bench.policies.language import LanguageEncoder
 
 EMBODIMENTS = ("WidowX", "LoCoBot", "ALOHA", "Go1")
@@ -168,6 +169,25 @@ def test_output_shapes_for_every_head(model):
         assert out[head.name].shape == (3, k, head.chunk, head.action_dim)
         loss, metrics = model(batch)
         assert torch.isfinite(loss) and f"l1/{head.name}" in metrics
+
+
+@pytest.mark.parametrize("hidden", [0, 8])
+def test_each_proprio_scalar_has_its_own_token(hidden):
+    """A scalar's token depends on that scalar alone, each scalar maps by weights of its own (two
+    scalars of one value get different tokens), and with a hidden layer the map is not affine."""
+    torch.manual_seed(0)
+    tok = ProprioTokenizer(5, 16, hidden)
+    x = torch.randn(3, 5)
+    out = tok(x)
+    assert out.shape == (3, 5, 16)
+    y = x.clone()
+    y[:, 2] += 1.0
+    moved = (tok(y) - out).abs().amax(dim=(0, 2))
+    assert moved[2] > 1e-3 and torch.all(moved[[0, 1, 3, 4]] == 0)
+    same = tok(torch.ones(1, 5))[0]
+    assert (same[0] - same[1]).abs().max() > 1e-3
+    line = tok(torch.full((1, 5), 1.0)) + tok(torch.full((1, 5), -1.0)) - 2 * tok(torch.zeros(1, 5))
+    assert (line.abs().max() > 1e-3) == bool(hidden)
 
 
 def test_tiny_model_overfits_a_tiny_dataset():

@@ -104,7 +104,9 @@ class EncoderConfig:
 class CrossFormerConfig:
     """The architecture: image size and window, encoders, transformer, heads and their execution.
 
-    ``heads`` lists the action heads (``spec.HEADS`` names) the model has readouts for.
+    ``proprio_hidden`` is the hidden width of each proprio scalar's own tokenizer MLP (0: a
+    linear map per scalar). ``heads`` lists the action heads (``spec.HEADS`` names) the model
+    has readouts for.
     ``readout_steps`` gives a head readouts at only its last k timesteps (default: every
     timestep, as the paper; the CPU config keeps ALOHA's 100 readouts at the last step, which
     halves its context). ``execution`` maps each head to ``ChunkExecutor`` arguments.
@@ -119,6 +121,7 @@ class CrossFormerConfig:
     mlp_dim: int = 512
     dropout: float = 0.0
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    proprio_hidden: int = 32
     heads: tuple[str, ...] = tuple(spec.HEADS)
     readout_steps: dict[str, int] = field(default_factory=dict)
     execution: dict[str, dict[str, Any]] = field(
@@ -141,6 +144,8 @@ class CrossFormerConfig:
                 self.image_size,
                 f"not a multiple of the encoder's stride {self.encoder.stride}",
             )
+        if not isinstance(self.proprio_hidden, int) or self.proprio_hidden < 0:
+            bad("proprio_hidden", self.proprio_hidden, "must be an integer >= 0")
         if not 0.0 <= self.dropout < 1.0:
             bad("dropout", self.dropout, "must be in [0, 1)")
         unknown = [h for h in self.heads if h not in spec.HEADS]

@@ -77,7 +77,9 @@ class CrossFormerModel(nn.Module):
                     c.encoder, 6 if view.goal else 3, d, LANGUAGE_DIM if view.film else None
                 )
         self.image_encoders = nn.ModuleDict(encoders)
-        self.proprio_tokenizers = nn.ModuleDict({k: ProprioTokenizer(d) for k in PROPRIO_GROUPS})
+        self.proprio_tokenizers = nn.ModuleDict(
+            {k: ProprioTokenizer(spec.PROPRIO_DIMS[k], d, c.proprio_hidden) for k in PROPRIO_GROUPS}
+        )
         self.language_proj = nn.Linear(LANGUAGE_DIM, d)
         pos = {LANGUAGE_GROUP: nn.Parameter(torch.randn(1, d) * 0.02)}
         for view in VIEWS.values():

@@ -100,12 +100,27 @@ class ImageTokenizer(nn.Module):
 
 
 class ProprioTokenizer(nn.Module):
-    """Each proprio scalar becomes a token: (..., D) -> (..., D, token_dim); the group's
-    position embedding tells the scalars apart."""
+    """Each proprio scalar becomes a token through its own small MLP: (..., D) -> (..., D, d).
 
-    def __init__(self, token_dim: int):
+    A linear map shared by the scalars (``x * w + b``) puts every token on one line, so the
+    transformer has to read a joint's value back from a magnitude along ``w``; weights of its own
+    per scalar and a hidden layer give each value its own embedding (``hidden`` 0: one linear
+    map per scalar). The README's "Go1 and the proprio tokens" has the measurement.
+    """
+
+    def __init__(self, dims: int, token_dim: int, hidden: int):
         super().__init__()
-        self.proj = nn.Linear(1, token_dim)
+        self.hidden = hidden
+        if hidden:
+            self.w1 = nn.Parameter(torch.randn(dims, hidden))
+            self.b1 = nn.Parameter(torch.randn(dims, hidden))
+            self.w2 = nn.Parameter(torch.randn(dims, hidden, token_dim) / hidden**0.5)
+        else:
+            self.w2 = nn.Parameter(torch.randn(dims, 1, token_dim))
+        self.b2 = nn.Parameter(torch.zeros(dims, token_dim))
 
     def forward(self, proprio: torch.Tensor) -> torch.Tensor:
-        return self.proj(proprio[..., None])
+        h = proprio[..., None]
+        if self.hidden:
+            h = F.gelu(h * self.w1 + self.b1)
+        return torch.einsum("...dh,dhk->...dk", h, self.w2) + self.b2
