@@ -468,6 +468,10 @@ def train_cmd(
         float | None,
         typer.Option(min=0.01, help="Stop (validated) after this much training wall time."),
     ] = None,
+    init_from: Annotated[
+        Path | None,
+        typer.Option(help="Start from this checkpoint's weights (same config), new optimizer."),
+    ] = None,
 ) -> None:
     """Train a learned policy on a data mixture (shared trainer; see README, "Training")."""
     from crossformer_bench.data.format import DatasetError
@@ -491,6 +495,7 @@ def train_cmd(
             seed=seed,
             device=device,
             max_minutes=max_minutes,
+            init_from=None if init_from is None else str(init_from),
         )
         run = train(cfg, resume=resume)
     except (ValueError, FileExistsError, FileNotFoundError, DatasetError) as e:

@@ -215,6 +215,31 @@ def test_sigterm_saves_the_training_state_and_resume_continues(data, tmp_path):
     assert json.loads((out / "last/state.json").read_text())["step"] == state["step"] + 5
 
 
+def test_init_from_starts_at_a_checkpoints_weights_and_refuses_another_config(run, tmp_path):
+    from dataclasses import replace
+
+    from crossformer_bench.policies.checkpoint import load_checkpoint
+    from crossformer_bench.policies.crossformer.configuration import get_config
+    from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
+    from crossformer_bench.training.trainer import init_weights
+
+    best = f"{run.out}/best"
+    model = CrossFormerModel(get_config("tiny"))
+    info = init_weights(model, best, "crossformer", get_config("tiny").to_dict())
+    ckpt = load_checkpoint(best)
+    assert info["step"] == ckpt.meta["step"] and info["path"] == best
+    assert all(torch.equal(v, ckpt.state_dict[k]) for k, v in model.state_dict().items())
+    with pytest.raises(ValueError, match="another model config.*layers"):
+        init_weights(model, best, "crossformer", get_config("tiny", layers=1).to_dict())
+    with pytest.raises(ValueError, match="mlp"):
+        init_weights(model, best, "mlp", get_config("tiny").to_dict())
+    out = tmp_path / "continued"
+    train(replace(run, out=str(out), steps=2, val_every=2, init_from=best))
+    meta = json.loads((out / "best" / "config.json").read_text())
+    assert meta["init_from"]["step"] == ckpt.meta["step"]
+    assert json.loads((out / "run.json").read_text())["init_from"]["path"] == best
+
+
 def test_a_time_budget_stops_the_run_validated_and_is_not_part_of_its_identity(data, tmp_path):
     cfg = TrainConfig(
         out=str(tmp_path / "budget"),

@@ -36,7 +36,7 @@ from crossformer_bench.data.format import DatasetError, dataset_roots, read_mani
 from crossformer_bench.data.mixture import get_mixture
 from crossformer_bench.data.windows import TrainingWindows, collate_windows
 from crossformer_bench.fileio import atomic_dir, atomic_write, config_diff
-from crossformer_bench.policies.checkpoint import save_checkpoint
+from crossformer_bench.policies.checkpoint import load_checkpoint, load_weights, save_checkpoint
 from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.training.batching import (
     LAYOUTS,
@@ -87,6 +87,10 @@ class TrainConfig:
     # Stop (validating first) once the run's training wall time passes this, whatever the step:
     # "20 CPU minutes" of training on a machine whose speed differs by head and by load.
     max_minutes: float | None = None
+    # Start from a checkpoint's weights (same policy and model config) with a fresh optimizer
+    # and schedule: continue a shipped checkpoint where its run folder, and so ``--resume``, is
+    # not at hand (another machine), or fine-tune it on another mixture.
+    init_from: str | None = None
 
     def __post_init__(self):
         if self.layout not in LAYOUTS:
@@ -270,7 +274,8 @@ def plot_learning_curve(out: Path) -> Path:
     axes[0].set(title="training L1 (normalised actions)", xlabel="step", yscale="log")
     axes[1].set(title="validation action MSE (normalised)", xlabel="step", yscale="log")
     for ax in axes:
-        ax.legend(fontsize=7)
+        if ax.lines:
+            ax.legend(fontsize=7)
         ax.grid(alpha=0.3)
     fig.tight_layout()
     path = out / "learning_curve.png"
@@ -308,6 +313,19 @@ def _stop_on_sigterm() -> threading.Event:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
     return stop
+
+
+def init_weights(model, path: str, policy: str, model_config: dict) -> dict[str, Any]:
+    """Load checkpoint ``path``'s weights into ``model``, whose config must be the checkpoint's;
+    returns what ``run.json`` records of it (path, step, validation MSE, weights' sha256)."""
+    ckpt = load_checkpoint(path, policy)
+    diff = config_diff(ckpt.model_config, json.loads(json.dumps(model_config)))
+    if diff:
+        raise ValueError(
+            f"{path}: --init-from a checkpoint of another model config ({'; '.join(diff)})"
+        )
+    load_weights(model, ckpt)
+    return {k: ckpt.meta.get(k) for k in ("step", "val_mse", "model_sha256")} | {"path": path}
 
 
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
@@ -368,9 +386,12 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     )
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(cfg.warmup))
     state = {"step": 0, "best_val_mse": None, "best_step": None, "wall_s": 0.0}
+    init = None
     if resume:
         state = _load_state(out / "last", model, optimizer, scheduler)
     else:
+        if cfg.init_from:
+            init = init_weights(model, cfg.init_from, cfg.policy, model_cfg.to_dict())
         atomic_write(
             run_file,
             json.dumps(
@@ -380,6 +401,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
                     "model_config": model_cfg.to_dict(),
                     "datasets": {n: str(r) for n, r in roots.items()},
                     "mixture": dict(mixture.weights),
+                    "init_from": init,
                     "device": str(device),
                 },
                 indent=2,
@@ -412,6 +434,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         "mixture": cfg.mixture,
         "layout": cfg.layout,
         "mixture_weights": dict(mixture.weights),
+        "init_from": init if not resume else json.loads(run_file.read_text()).get("init_from"),
     }
 
     def save_last(step):
