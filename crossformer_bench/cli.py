@@ -35,6 +35,7 @@ from crossformer_bench.policies import (
     available_policies,
     resolve_policy,
 )
+from crossformer_bench.policies.config_checks import execution_text, parse_execution
 from crossformer_bench.spec import EMBODIMENTS, ENVS, SUITES, EnvSpec, suite_env_specs
 
 app = typer.Typer(
@@ -229,6 +230,14 @@ def evaluate_cmd(
         str | None,
         typer.Option(help="--policy remote: the policy server, ws://HOST:PORT."),
     ] = None,
+    execute: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="How a learned policy's chunks run, per head, instead of its config's: "
+            "HEAD=N (the first N actions of each chunk), HEAD=all or HEAD=ensemble "
+            "(repeatable or comma-separated, e.g. --execute nav=2). Recorded in run.json.",
+        ),
+    ] = None,
     backend: BackendOption = "process",
     ray_address: RayAddressOption = None,
     env_ids: Annotated[
@@ -270,6 +279,10 @@ def evaluate_cmd(
             )
         image_size = int(served_at)
     image_size = _image_size(factory, checkpoint, image_size)
+    try:
+        execution = execution_text(parse_execution(",".join(execute or []))) or None
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="--execute") from None
     proto = PROTOCOLS[protocol]
     wanted = [v for item in (suite or []) + (env_ids or []) for v in item.split(",") if v]
     specs, missing = _resolve_suite(wanted or ["paper"])
@@ -290,6 +303,7 @@ def evaluate_cmd(
         checkpoint=str(checkpoint.resolve()) if checkpoint else None,
         image_size=image_size,
         url=url,
+        execution=execution,
     )
 
     columns = (

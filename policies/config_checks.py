@@ -29,6 +29,44 @@ def check_execution(owner: str, heads: tuple[str, ...], execution: dict[str, Any
             bad(e, f"execute must be None or 1..{spec.HEADS[h].chunk} for {h}")
 
 
+def parse_execution(text: str) -> dict[str, dict[str, Any]]:
+    """``"nav=2,single_arm=all,bimanual=ensemble"`` -> ``{head: {"mode", "execute"}}``: an
+    evaluation's override of how a learned policy's chunks run (``evaluate --execute``); N
+    executes the first N actions of each chunk, ``all`` the whole chunk, ``ensemble`` queries
+    every step and averages (ACT). An unknown head, a bad value or N past the chunk is an
+    error naming it."""
+    out: dict[str, dict[str, Any]] = {}
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        head, sep, value = item.partition("=")
+        if not sep or head not in spec.HEADS:
+            raise ValueError(
+                f"--execute {item!r}: want HEAD=N|all|ensemble, HEAD one of {', '.join(spec.HEADS)}"
+            )
+        if value == "ensemble":
+            out[head] = {"mode": "ensemble", "execute": None}
+        elif value == "all":
+            out[head] = {"mode": "receding", "execute": None}
+        elif value.isdigit() and 1 <= int(value) <= spec.HEADS[head].chunk:
+            out[head] = {"mode": "receding", "execute": int(value)}
+        else:
+            raise ValueError(
+                f"--execute {item!r}: the value must be 1..{spec.HEADS[head].chunk} (the "
+                f"{head} chunk), all or ensemble"
+            )
+    return out
+
+
+def execution_text(execution: Mapping[str, Mapping[str, Any]]) -> str:
+    """The canonical ``parse_execution`` text of ``execution`` (heads sorted)."""
+
+    def value(e):
+        if e["mode"] == "ensemble":
+            return "ensemble"
+        return "all" if e["execute"] is None else str(e["execute"])
+
+    return ",".join(f"{h}={value(execution[h])}" for h in sorted(execution))
+
+
 def check_fields(cls: type, what: str, d: Any) -> None:
     """``d`` is a JSON object holding exactly the fields of the dataclass ``cls``."""
     if not isinstance(d, dict):

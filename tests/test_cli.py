@@ -39,6 +39,12 @@ def test_unknown_env_id_lists_the_valid_ones(suite):
     assert all(env_id in result.output for env_id in ENVS)
 
 
+def test_a_bad_execute_names_the_head_and_the_range():
+    result = _run("evaluate", "--policy", "random", "--execute", "single_arm=9")
+    assert result.exit_code != 0 and "1..4 (the single_arm chunk)" in result.output
+    assert "Traceback" not in result.output
+
+
 def test_unknown_protocol_and_unbuilt_env():
     result = _run("evaluate", "--policy", "random", "--protocol", "long")
     assert result.exit_code != 0 and "paper" in result.output and "extended" in result.output

@@ -155,6 +155,30 @@ def test_trained_policy_runs_in_the_evaluation_runner(run, tmp_path):
     assert [e["score"] for e in episodes] == [e["score"] for e in again]
 
 
+def test_execute_overrides_how_a_heads_chunks_run_and_is_part_of_the_run(run, tmp_path):
+    from dataclasses import replace
+
+    from crossformer_bench.evaluation.runner import Job, RunConfigMismatch, _slot
+    from crossformer_bench.policies.config_checks import execution_text, parse_execution
+
+    ckpt = f"{run.out}/best"
+    cfg = RunConfig(
+        policy="crossformer", protocol="paper", trials=1, checkpoint=ckpt, image_size=16
+    )
+    default = _slot(Job(ENVS[CARROT], 0, cfg), 0, {})[1]
+    assert (default.mode, default.execute) == ("receding", 4)  # the cpu/tiny config's
+    text = execution_text(parse_execution("single_arm=1, nav=all,bimanual=ensemble"))
+    assert text == "bimanual=ensemble,nav=all,single_arm=1"
+    over = _slot(Job(ENVS[CARROT], 0, replace(cfg, execution=text)), 0, {})[1]
+    assert (over.mode, over.execute) == ("receding", 1)
+    evaluate([ENVS[CARROT]], cfg, tmp_path / "eval")
+    with pytest.raises(RunConfigMismatch, match="execution"):
+        evaluate([ENVS[CARROT]], replace(cfg, execution=text), tmp_path / "eval")
+    for bad, match in (("arm=2", "HEAD one of"), ("single_arm=5", "1..4"), ("nav", "HEAD=")):
+        with pytest.raises(ValueError, match=match):
+            parse_execution(bad)
+
+
 def test_policy_refuses_another_image_size_a_missing_head_and_nan_proprio(run):
     ckpt = f"{run.out}/best"
     env = gym.make(CARROT, image_size=32)

@@ -30,7 +30,8 @@ from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.parallel import check_backend, run_jobs
 from crossformer_bench.policies import ChunkExecutor, PolicyUnavailable, make_policy
 from crossformer_bench.policies.base import act_batch
-from crossformer_bench.spec import EnvSpec
+from crossformer_bench.policies.config_checks import parse_execution
+from crossformer_bench.spec import EMBODIMENTS, EnvSpec
 
 EPISODES_FILE = "episodes.jsonl"
 CONFIG_FILE = "run.json"
@@ -69,6 +70,9 @@ class RunConfig:
     image_size: int = 128
     benchmark_version: str = __version__
     url: str | None = None  # the server of a remote policy
+    # How the chunks run where not as the policy says (``parse_execution``'s canonical text,
+    # e.g. "nav=2"): part of the run, so episodes of two execution modes never pool.
+    execution: str | None = None
 
 
 @dataclass(frozen=True)
@@ -332,7 +336,10 @@ def _slot(job: Job, slot: int, cache: Cache) -> tuple[gym.Env, ChunkExecutor]:
         if cfg.url:
             kwargs["url"] = cfg.url
         policy = make_policy(cfg.policy, env, **kwargs)
-        cache[(spec.id, slot)] = (env, ChunkExecutor(policy, **policy.chunk_execution()))
+        execution = policy.chunk_execution()
+        head = EMBODIMENTS[spec.embodiment].head
+        execution.update(parse_execution(cfg.execution or "").get(head, {}))
+        cache[(spec.id, slot)] = (env, ChunkExecutor(policy, **execution))
     return cache[(spec.id, slot)]
 
 
