@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from crossformer_bench.data.generate import GenerateConfig, generate
+from crossformer_bench.training.trainer import single_dataset_run, train
 
 BENCH = Path(__file__).parents[1] / "bench"
 CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
@@ -18,6 +20,11 @@ TINY = {
     "eval_scaling.py": (
         ["--workers", "1", "--trials", "1", "--image-size", "16", CARROT],
         "speed-up",
+    ),
+    "execution_modes.py": (
+        ["--checkpoint", "{data}/ckpt/best", "--head", "single_arm", "--modes", "1,all"]
+        + ["--trials", "2", "--workers", "1", "--root", "{data}/modes", CARROT],
+        "single_arm=all",
     ),
     "loader_speed.py": (["{data}", "--batch", "2", "--batches", "2"], "samples/s"),
     "train_speed.py": (
@@ -53,6 +60,8 @@ def data(tmp_path_factory):
     root = tmp_path_factory.mktemp("bench_data")
     generate(GenerateConfig("widowx_sim", 3, image_size=16), root / "widowx_sim")
     generate(GenerateConfig("aloha_sim", 3, image_size=16), root / "aloha_sim")
+    cfg = single_dataset_run(root / "ckpt", root, "widowx_sim", "tiny", 2)
+    train(replace(cfg, val_every=2, workers=0))
     return root
 
 
