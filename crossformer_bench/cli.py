@@ -520,6 +520,27 @@ def train_cmd(
     )
 
 
+@app.command("export")
+def export_cmd(
+    checkpoint: Annotated[Path, typer.Argument(help="A checkpoint folder (e.g. RUN/best).")],
+    out: Annotated[Path, typer.Option(help="Where the copy goes (e.g. assets/NAME).")],
+    dtype: Annotated[
+        str, typer.Option(help="Weight dtype: float16 (half the size), bfloat16 or float32.")
+    ] = "float16",
+) -> None:
+    """Copy a checkpoint with its weights stored as DTYPE, to ship it small; loading casts them
+    back to the model's dtype."""
+    from crossformer_bench.policies.checkpoint import CheckpointError, export_checkpoint
+
+    try:
+        path = export_checkpoint(checkpoint, out, dtype)
+    except (CheckpointError, ValueError) as e:
+        err_console.print(f"[red]error:[/] {e}", highlight=False)
+        raise typer.Exit(1) from None
+    size = sum(f.stat().st_size for f in path.iterdir()) / 1e6
+    console.print(f"Wrote {path}/ ({dtype} weights, {size:.1f} MB)")
+
+
 @app.command("configs")
 def configs_cmd() -> None:
     """Each learned policy's named configs with their parameter counts."""

@@ -100,6 +100,50 @@ def save_checkpoint(
     return path
 
 
+# Dtypes a checkpoint's weights may be stored in (``export_checkpoint``); loading casts them to
+# the model's own dtype. float16 halves a shipped checkpoint (its 11-bit mantissa rounds a weight
+# by at most 2**-11 of its size); bfloat16 keeps the range but rounds 8x coarser.
+WEIGHT_DTYPES = {"float32": torch.float32, "float16": torch.float16, "bfloat16": torch.bfloat16}
+
+
+def export_checkpoint(
+    src: str | os.PathLike, dst: str | os.PathLike, dtype: str = "float16"
+) -> Path:
+    """Write a copy of checkpoint ``src`` at ``dst`` with its floating-point weights stored as
+    ``dtype`` (to ship it small); the config records the dtype and where it came from."""
+    if dtype not in WEIGHT_DTYPES:
+        raise ValueError(f"unknown weight dtype {dtype!r}; valid: {', '.join(WEIGHT_DTYPES)}")
+    ckpt = load_checkpoint(src)
+    target = WEIGHT_DTYPES[dtype]
+    state = {k: v.to(target) if v.is_floating_point() else v for k, v in ckpt.state_dict.items()}
+    drop = {
+        "format",
+        "format_version",
+        "policy",
+        "benchmark_version",
+        "model_config",
+        "image_size",
+        "window",
+        "heads",
+        "datasets",
+        "model_sha256",
+    }
+    extra = {k: v for k, v in ckpt.meta.items() if k not in drop}
+    extra |= {
+        "weights_dtype": dtype,
+        "exported_from": {"path": str(src), "sha256": ckpt.meta["model_sha256"]},
+    }
+    return save_checkpoint(
+        dst,
+        policy=ckpt.meta["policy"],
+        model_config=ckpt.model_config,
+        state_dict=state,
+        stats=ckpt.stats,
+        language=ckpt.language,
+        extra=extra,
+    )
+
+
 def read_meta(path: str | os.PathLike, policy: str | None = None) -> dict[str, Any]:
     """The checkpoint's ``config.json``, checked to be ours (and ``policy``'s when given)."""
     path = Path(path)

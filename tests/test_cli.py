@@ -45,6 +45,12 @@ def test_a_bad_execute_names_the_head_and_the_range():
     assert "Traceback" not in result.output
 
 
+def test_export_refuses_a_folder_that_is_no_checkpoint(tmp_path):
+    result = _run("export", str(tmp_path), "--out", str(tmp_path / "copy"))
+    assert result.exit_code != 0 and "not a checkpoint folder" in result.output
+    assert not (tmp_path / "copy").exists()
+
+
 def test_unknown_protocol_and_unbuilt_env():
     result = _run("evaluate", "--policy", "random", "--protocol", "long")
     assert result.exit_code != 0 and "paper" in result.output and "extended" in result.output

@@ -255,6 +255,28 @@ def test_checkpoint_round_trip_gives_identical_actions(model, tmp_path):
     assert json.loads((path / "config.json").read_text())["image_size"] == 16
 
 
+def test_an_exported_half_precision_checkpoint_acts_as_the_original(model, tmp_path):
+    from crossformer_bench.policies.checkpoint import export_checkpoint, load_weights
+
+    src = _save(model, tmp_path / "ckpt")
+    dst = export_checkpoint(src, tmp_path / "half", "float16")
+    half = load_checkpoint(dst)
+    assert all(v.dtype == torch.float16 for v in half.state_dict.values() if v.is_floating_point())
+    assert half.meta["weights_dtype"] == "float16"
+    assert half.meta["exported_from"]["sha256"] == load_checkpoint(src).meta["model_sha256"]
+    src_size = (src / "model.safetensors").stat().st_size
+    assert (dst / "model.safetensors").stat().st_size < 0.55 * src_size
+    copy = CrossFormerModel(model.config).eval()
+    load_weights(copy, half)
+    assert all(p.dtype == torch.float32 for p in copy.parameters())
+    batch = example_batch(model.config, "WidowX", 2)
+    with torch.no_grad():
+        a, b = model.eval().predict(batch)["single_arm"], copy.predict(batch)["single_arm"]
+    assert torch.allclose(a, b, atol=1e-2) and not torch.equal(a, b)
+    with pytest.raises(ValueError, match="unknown weight dtype"):
+        export_checkpoint(src, tmp_path / "bad", "int8")
+
+
 @pytest.mark.parametrize(
     "damage, match",
     [
