@@ -158,8 +158,16 @@ def test_data_commands_list_info_and_errors(tmp_path):
 def test_configs_prints_parameter_counts():
     result = _run("configs")
     assert result.exit_code == 0, result.output
-    assert "paper" in result.output and "116.88M" in result.output and "cpu" in result.output
-    assert "mlp" in result.output and "1.82M" in result.output
+    import torch
+
+    from crossformer_bench.policies import get_learned
+
+    for policy, config in (("crossformer", "paper"), ("crossformer", "cpu"), ("mlp", "cpu")):
+        learned = get_learned(policy)
+        with torch.device("meta"):
+            model = learned.build_model(learned.get_config(config))
+        n = sum(p.numel() for p in model.parameters())
+        assert f"{n / 1e6:.2f}M" in result.output, (policy, config, n)
 
 
 def test_references_refuses_an_unknown_policy_and_suite(tmp_path):
