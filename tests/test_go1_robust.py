@@ -146,3 +146,18 @@ def test_snapshot_restores_the_perturbations(env):
     assert math.isclose(
         env.model.body_mass[env._trunk], env._nominal_mass + snap["params"]["payload_kg"]
     )
+
+
+def test_the_digest_covers_the_pushes_and_the_shipped_reference_applies(env, monkeypatch):
+    """A reference recorded under other pushes never matches (the start state alone would), and
+    the shipped one matches the row as it is: seed 0's curve is used, not rolled out again."""
+    from crossformer_bench.envs.go1.reference import _load_shipped
+
+    env.reset(seed=0)
+    digest = env.state_digest()
+    monkeypatch.setattr(wr, "PUSH_SPEED", wr.PUSH_SPEED + 0.01)
+    assert env.state_digest() != digest
+    monkeypatch.undo()
+    env.reset(seed=0)
+    shipped = _load_shipped(Go1WalkRobustEnv.expert_dir, Go1WalkRobustEnv)
+    assert len(shipped.get(env.state_digest(), {}).get("curve", ())) == 30000

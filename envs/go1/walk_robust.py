@@ -3,6 +3,8 @@ gently uneven ground (a harder row beside the paper's flat one)."""
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from typing import Any
 
@@ -27,7 +29,10 @@ PAYLOAD_KG = (-0.5, 1.0)  # added to the trunk's 5.2 kg
 PAYLOAD_COM_M = 0.015  # the payload shifts the trunk's centre of mass up to this far in x and y
 PUSH_EVERY = 100  # control steps (5 s) between pushes, on average
 PUSH_JITTER = 30  # +- steps around each push's nominal time
-PUSH_SPEED = 0.4  # m/s: the largest horizontal velocity change of a push
+# m/s: the largest horizontal velocity change of a push. At 0.4 the robust expert fell in 3 of
+# the extended protocol's 10 runs (a score of 0.89); at 0.3 in none of them, while the flat-data
+# MLP still falls in every run (README, "Headroom, measured").
+PUSH_SPEED = 0.3
 
 
 def _wave_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -72,7 +77,7 @@ class Go1WalkRobustEnv(Go1WalkEnv):
     - **Payload**: U(-0.5, 1.0) kg added to the trunk (inertia scaled with it), the trunk's
       centre of mass shifted by U(-1.5, 1.5) cm in x and in y.
     - **Pushes**: about every 5 s (100 steps +- 30), the trunk's horizontal velocity changes by
-      a vector of random direction and a length up to 0.4 m/s (uniform over that disc).
+      a vector of random direction and a length up to 0.3 m/s (uniform over that disc).
 
     The expert (``assets/go1_robust_expert``) is the flat row's PPO expert trained further under
     these perturbations (``crossformer-bench train-expert go1-robust``); the score is normalised
@@ -181,6 +186,15 @@ class Go1WalkRobustEnv(Go1WalkEnv):
         shift = np.round((self.data.qpos[:2] - c[:2]) / TERRAIN_PERIOD)
         if shift.any():
             c[:2] += TERRAIN_PERIOD * shift
+
+    def state_digest(self) -> str:
+        """The flat row's digest, with the perturbations drawn and their ranges mixed in: a
+        reference recorded under other pushes or ranges never matches (the start state alone
+        would, as the first push comes after it)."""
+        h = hashlib.sha256(super().state_digest().encode())
+        ranges = (*FRICTION, *PAYLOAD_KG, PAYLOAD_COM_M, PUSH_EVERY, PUSH_JITTER, PUSH_SPEED)
+        h.update(json.dumps([self.params, ranges, TERRAIN_AMPLITUDE], sort_keys=True).encode())
+        return h.hexdigest()[:16]
 
     def snapshot(self) -> dict[str, Any]:
         return {**super().snapshot(), "params": dict(self.params), "next_push": self._next_push}
