@@ -87,7 +87,15 @@ def test_ctrl_c_stops_within_seconds_keeps_finished_episodes_and_resumes(tmp_pat
         "evaluate([SLOW_SPEC], cfg, sys.argv[2], workers=2)\n"
     )
     cmd = [sys.executable, "-c", script, str(Path(__file__).parent), str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    # Ctrl-C as a terminal delivers it: a suite started in the background (``cmd &``, nohup)
+    # ignores SIGINT, and a child that inherits the ignore never sees it.
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     log = out / EPISODES_FILE
     deadline = time.time() + 120
     while time.time() < deadline and not (log.exists() and log.read_text().count("\n") >= 1):
