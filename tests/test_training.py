@@ -70,6 +70,8 @@ def test_training_writes_a_run_folder_and_picks_the_best_checkpoint(run):
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     val = [r for r in rows if r["split"] == "val" and r["metric"] == "mse"]
     assert [int(r["step"]) for r in val] == [10, 20]
+    heads = {r["metric"] for r in rows if r["split"] == "val" and r["metric"].startswith("mse/")}
+    assert heads == {"mse/single_arm", "mse/quadruped"}  # every head validated, every time
     meta = json.loads((out / "best/config.json").read_text())
     best = min(val, key=lambda r: float(r["value"]))
     assert meta["step"] == int(best["step"]) and meta["image_size"] == 16

@@ -42,6 +42,7 @@ from crossformer_bench.training.batching import (
     LAYOUTS,
     MixtureBatchSampler,
     to_model_batch,
+    validation_batches,
 )
 
 RUN_FILE = "run.json"
@@ -421,10 +422,16 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             persistent_workers=False,
         )
 
-    val_batches = [
-        to_model_batch(b, language, device)
-        for b in loader(val_windows, cfg.seed + 10_000, 0, cfg.val_batches, 0)
-    ]
+    # The same number of fixed batches of every head (by weight a few batches would miss a
+    # head, and the best checkpoint would be picked without it).
+    val_loader = DataLoader(
+        val_windows,
+        batch_sampler=validation_batches(
+            val_windows, cfg.batch_size, cfg.val_batches, cfg.seed + 10_000
+        ),
+        collate_fn=collate_windows,
+    )
+    val_batches = [to_model_batch(b, language, device) for b in val_loader]
     augment = torch.Generator().manual_seed(cfg.seed * 7919 + state["step"])
     log = _Log(out)
     start_step, wall0, t0 = state["step"], state["wall_s"], time.perf_counter()
