@@ -13,7 +13,6 @@ interval and the wall time per episode.
 from __future__ import annotations
 
 import argparse
-import time
 from pathlib import Path
 
 from crossformer_bench import spec
@@ -56,7 +55,6 @@ def main() -> None:
                 image_size=image_size,
                 execution=text,
             )
-            t0 = time.monotonic()
             episodes = evaluate(
                 [row],
                 cfg,
@@ -66,14 +64,14 @@ def main() -> None:
             )
             (r,) = summarize(episodes, [row], "extended")
             wall = sum(e["wall_s"] for e in episodes) / max(1, len(episodes))
-            results[mode][row.id] = (r, wall, time.monotonic() - t0)
+            results[mode][row.id] = (r, wall)
     print(f"\n{args.policy} {args.checkpoint}: {args.head} chunks run per mode (extended seeds)")
     print("| row | " + " | ".join(f"{args.head}={m}" for m in results) + " |")
     print("|" + " --- |" * (1 + len(results)))
     for row in rows:
         cells = []
         for mode in results:
-            r, wall, _ = results[mode][row.id]
+            r, wall = results[mode][row.id]
             ci = f" [{r.ci[0]:.2f}, {r.ci[1]:.2f}]" if r.ci else ""
             cells.append(f"{r.score:.2f}{ci} ({r.trials}), {wall:.1f} s/episode")
         print(f"| {row.id.removeprefix('CrossFormer/')} | " + " | ".join(cells) + " |")

@@ -339,7 +339,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     if resume:
         if not (out / "last").exists():
             raise FileNotFoundError(f"{out}: nothing to resume (no last/ checkpoint)")
-        diff = config_diff(json.loads(run_file.read_text()).get("identity", {}), cfg.identity())
+        run_meta = json.loads(run_file.read_text())
+        diff = config_diff(run_meta.get("identity", {}), cfg.identity())
         if diff:
             raise ValueError(f"{run_file}: --resume with a different run ({'; '.join(diff)})")
     elif run_file.exists():
@@ -387,9 +388,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     )
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(cfg.warmup))
     state = {"step": 0, "best_val_mse": None, "best_step": None, "wall_s": 0.0}
-    init = None
+    init = None  # where the weights started: run.json's record, kept in every checkpoint
     if resume:
         state = _load_state(out / "last", model, optimizer, scheduler)
+        init = run_meta.get("init_from")
     else:
         if cfg.init_from:
             init = init_weights(model, cfg.init_from, cfg.policy, model_cfg.to_dict())
@@ -441,7 +443,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         "mixture": cfg.mixture,
         "layout": cfg.layout,
         "mixture_weights": dict(mixture.weights),
-        "init_from": init if not resume else json.loads(run_file.read_text()).get("init_from"),
+        "init_from": init,
     }
 
     def save_last(step):
