@@ -81,9 +81,11 @@ class Arm:
         self._jacr = np.zeros((3, model.nv))
 
     def tcp_pose(self, data: mujoco.MjData) -> tuple[np.ndarray, Rotation]:
-        return data.site_xpos[self.tcp].copy(), Rotation.from_matrix(
-            data.site_xmat[self.tcp].reshape(3, 3)
-        )
+        return self.tcp_pos(data), Rotation.from_matrix(data.site_xmat[self.tcp].reshape(3, 3))
+
+    def tcp_pos(self, data: mujoco.MjData) -> np.ndarray:
+        """The TCP's position alone (no ``Rotation``, which costs about 0.1 ms to build)."""
+        return data.site_xpos[self.tcp].copy()
 
     def gripper_opening(self, data: mujoco.MjData) -> float:
         """Current opening as a fraction of the full travel (0 closed, 1 open)."""

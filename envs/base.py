@@ -264,12 +264,13 @@ class MujocoTaskEnv(gym.Env):
         return np.clip(arr.astype(np.float64), space.low, space.high)
 
     def _warning_counts(self) -> dict[int, int]:
-        return {int(w): int(self.data.warning[w].number) for w in _DIVERGENCE_WARNINGS}
+        counts = self.data.warning.number.tolist()  # one array, not a struct per warning
+        return {int(w): counts[int(w)] for w in _DIVERGENCE_WARNINGS}
 
     def _divergence(self) -> str | None:
         d = self.data
         for name in ("qpos", "qvel", "qacc"):
-            if not np.all(np.isfinite(getattr(d, name))):
+            if not np.isfinite(getattr(d, name)).all():
                 return f"non-finite {name}"
         counts = self._warning_counts()
         for w, reason in _DIVERGENCE_WARNINGS.items():

@@ -62,8 +62,10 @@ class SceneQueries:
         return cache[body]
 
     def contacting(self, geoms_a: set[int], geoms_b: set[int]) -> bool:
-        for c in self.data.contact[: self.data.ncon]:
-            g1, g2 = int(c.geom1), int(c.geom2)
+        # The contact list's field arrays, not its MjContact items: each item costs a wrapper
+        # (about 14 us), the arrays under one.
+        contacts = self.data.contact
+        for g1, g2 in zip(contacts.geom1.tolist(), contacts.geom2.tolist(), strict=True):
             if (g1 in geoms_a and g2 in geoms_b) or (g2 in geoms_a and g1 in geoms_b):
                 return True
         return False

@@ -221,5 +221,7 @@ class ArmTabletopEnv(SceneQueries, MujocoTaskEnv):
         self.controller.apply(self.data, action)
 
     def _step_info(self) -> dict[str, Any]:
-        pos, _ = self.robot.tcp_pose(self.data)
-        return {"tcp_pos": pos, "gripper_opening": self.robot.gripper_opening(self.data)}
+        return {
+            "tcp_pos": self.robot.tcp_pos(self.data),
+            "gripper_opening": self.robot.gripper_opening(self.data),
+        }

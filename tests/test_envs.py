@@ -266,3 +266,70 @@ def test_cut_needs_the_blade_through_the_middle_of_the_roll():
         mujoco.mj_forward(u.model, u.data)
         assert u.blade_cuts() is cuts, (offset, cuts)
     env.close()
+
+
+def test_cut_test_on_mujocos_matrix_agrees_with_the_rotation_form():
+    """``blade_cuts`` decides on MuJoCo's rotation matrix away from its thresholds; over knife
+    poses around the cut (a share of them cutting) it answers as the test on scipy's
+    orthonormalised rotation, as first written, does."""
+    from scipy.spatial.transform import Rotation
+
+    from crossformer_bench.envs.aloha import cut_sushi as cs
+
+    def rotation_form(u) -> bool:
+        knife = u.body_rot("knife").as_matrix()
+        blade_centre = u.body_pos("knife") + knife @ cs.BLADE_POS
+        edge_z = blade_centre[2] - np.abs(knife[2]) @ cs.BLADE_HALF
+        a, b = u.body_pos("sushi_a"), u.body_pos("sushi_b")
+        middle, axis = (a + b) / 2, (b - a) / np.linalg.norm(b - a)
+        rel = blade_centre - middle
+        across = np.linalg.norm(rel[:2] - axis[:2] * (rel[:2] @ axis[:2]))
+        return bool(
+            abs(rel @ axis) < cs.CUT_PLANE_TOL
+            and abs(knife[:, 1] @ axis) > cs.CUT_ANGLE_COS
+            and across < cs.BLADE_HALF[0] - 0.01
+            and edge_z < cs.BOARD_TOP + cs.CUT_DEPTH
+        )
+
+    env = gym.make("CrossFormer/ALOHA-CutSushi-v0", image_size=16)
+    u = env.unwrapped
+    env.reset(seed=0)
+    a, b = u.body_pos("sushi_a"), u.body_pos("sushi_b")
+    middle, yaw = (a + b) / 2, float(np.arctan2(*(b - a)[1::-1]))
+    rng = np.random.default_rng(0)
+    answers = []
+    for _ in range(400):
+        pos = middle + rng.normal(0.0, [0.012, 0.012, 0.03])
+        pos[2] = max(pos[2], 0.02)
+        rot = Rotation.from_euler("zyx", [yaw + np.pi / 2, 0.0, 0.0] + rng.normal(0, 0.3, 3))
+        u.set_body_pose("knife", pos, rot=rot)
+        mujoco.mj_forward(u.model, u.data)
+        answers.append(u.blade_cuts())
+        assert answers[-1] is rotation_form(u)
+    assert 0.05 < np.mean(answers) < 0.95
+    env.close()
+
+
+def test_contact_queries_match_a_walk_over_the_contacts():
+    """``contacting`` reads the contact list's arrays; it answers as a walk over its items."""
+    env = gym.make("CrossFormer/ALOHA-Uncap-v0", image_size=16)
+    u = env.unwrapped
+    obs, info = env.reset(seed=0)
+    expert = make_policy("scripted", env)
+    expert.reset(info["task"], seed=0)
+    bodies = [u.model.body(i).name for i in set(u.model.geom_bodyid.tolist())]
+    seen = set()
+    for step in range(40):
+        for action in expert.act(obs):
+            obs, *_ = env.step(action.astype(np.float32))
+        if step % 4:
+            continue
+        pairs = {(int(c.geom1), int(c.geom2)) for c in u.data.contact[: u.data.ncon]}
+        for x in bodies:
+            for y in bodies:
+                ga, gb = u.geoms_of(x), u.geoms_of(y)
+                walk = any((g1 in ga and g2 in gb) or (g2 in ga and g1 in gb) for g1, g2 in pairs)
+                assert u.contacting(ga, gb) is walk
+                seen.add(walk)
+    assert seen == {True, False}
+    env.close()

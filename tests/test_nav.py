@@ -294,3 +294,62 @@ def test_tello_holds_its_height_and_stays_level_on_the_expert_flight():
     assert max(tilts) < 10.0
     assert np.linalg.norm(info["pose"][:2] - u.topomap().poses[0, :2]) > 4.0
     env.close()
+
+
+def _reference_flight_controller(env) -> np.ndarray:
+    """The Tello's controller in plain numpy, as first written: the env's float-by-float form
+    must give these rotor thrusts bit for bit, or its episodes would have changed."""
+    from crossformer_bench.envs.tello import cornering as tello
+
+    inertia = np.array([tello.IX, tello.IY, tello.IZ])
+
+    def cross(a, b):
+        return np.array(
+            [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+        )
+
+    d = env.data
+    v_cmd, w_cmd = env._command
+    yaw = env._yaw_ref + w_cmd * env.model.opt.timestep
+    q = d.qpos[env._root_q : env._root_q + 7]
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, q[3:7])
+    R = mat.reshape(3, 3)
+    vel = d.qvel[env._root_v : env._root_v + 3]
+    omega = d.qvel[env._root_v + 3 : env._root_v + 6]
+    heading = np.array([math.cos(yaw), math.sin(yaw), 0.0])
+    acc = env.k_vel * (v_cmd * heading - vel)
+    acc[2] = env.k_z * (env.flight_height - q[2]) - env.d_z * vel[2]
+    force = tello.MASS * (acc + [0.0, 0.0, tello.GRAVITY])
+    z_d = force / np.linalg.norm(force)
+    y_d = cross(z_d, heading)
+    y_d /= math.sqrt(y_d @ y_d)
+    R_d = np.column_stack([cross(y_d, z_d), y_d, z_d])
+    e = R_d.T @ R - R.T @ R_d
+    e_rot = 0.5 * np.array([e[2, 1], e[0, 2], e[1, 0]])
+    w_ref = np.array([0.0, 0.0, w_cmd])
+    torque = -inertia * (
+        env.att_wn**2 * e_rot + 2 * env.att_zeta * env.att_wn * (omega - R.T @ R_d @ w_ref)
+    ) + cross(omega, inertia * omega)
+    thrust = float(force @ R[:, 2])
+    return np.clip(tello.MIXER_INV @ np.r_[thrust, torque], 0.0, tello.MAX_THRUST)
+
+
+def test_tello_flight_controller_matches_its_plain_numpy_form_bit_for_bit():
+    env = gym.make("CrossFormer/Tello-Cornering-v0", image_size=8).unwrapped
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    r, v = env._root_q, env._root_v
+    rotors = env._rotor_slice
+    for i in range(2000):
+        quat = rng.normal(size=4)
+        env.data.qpos[r : r + 7] = [*rng.normal(0.0, [1.0, 1.0, 0.2]) + [0, 0, 1], *quat]
+        env.data.qpos[r + 3 : r + 7] /= np.linalg.norm(quat)
+        env.data.qvel[v : v + 6] = 0.0 if i % 7 == 0 else rng.normal(size=6)
+        env._command = (rng.uniform(-0.5, 0.5) * (i % 5 > 0), rng.uniform(-1.5, 1.5) * (i % 4 > 0))
+        env._yaw_ref = rng.uniform(-4, 4)
+        expected, yaw = _reference_flight_controller(env), env._yaw_ref
+        env._after_substep()
+        assert env.data.ctrl[rotors].tobytes() == expected.tobytes(), i
+        assert env._yaw_ref == yaw + env._command[1] * env.model.opt.timestep
+    env.close()

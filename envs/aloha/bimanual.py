@@ -180,4 +180,4 @@ class AlohaBimanualEnv(SceneQueries, MujocoTaskEnv):
         return all(self.contacting(geoms, {int(p)}) for p in self.arms[side].pad_geoms)
 
     def _step_info(self) -> dict[str, Any]:
-        return {f"{side}_tcp_pos": self.arms[side].tcp_pose(self.data)[0] for side in SIDES}
+        return {f"{side}_tcp_pos": self.arms[side].tcp_pos(self.data) for side in SIDES}

@@ -16,6 +16,13 @@ BLADE_POS = np.array([0.0, 0.0, -0.02])  # blade centre in the knife's frame
 CUT_PLANE_TOL = 0.008  # the blade within 8 mm of the roll's middle plane
 CUT_ANGLE_COS = np.cos(np.deg2rad(25.0))  # and within 25 degrees of parallel to it
 CUT_DEPTH = 0.004  # its edge down to within 4 mm of the board
+# The blade's edge lies at most this far below the knife's origin, however it is turned (its
+# centre's offset plus its half extents; 1e-6 m covers the rotation's round-off): a knife whose
+# origin is higher than this above the cutting height cannot cut.
+BLADE_REACH = float(np.linalg.norm(BLADE_POS) + BLADE_HALF.sum()) + 1e-6
+# MuJoCo's rotation matrix and scipy's orthonormalised one differ by about 1e-16 an entry, which
+# moves the cut test's quantities by far less than this.
+CUT_TEST_MARGIN = 1e-9
 BOARD_Z = 0.006
 # Drawn per episode (m, rad; table frame, origin midway between the arms): the board's centre
 # and heading, the knife block's (nearer the right arm), and the roll's place on the board (its
@@ -68,6 +75,8 @@ class AlohaCutSushiEnv(AlohaBimanualEnv):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._whole = self.model.eq("sushi_whole").id
+        self._knife = self.model.body("knife").id
+        self._sushi_a, self._sushi_b = self.model.body("sushi_a").id, self.model.body("sushi_b").id
 
     def _layout(self, rng: np.random.Generator) -> None:
         (board, board_yaw), (block, block_yaw), (offset, sushi_yaw) = sample_poses(
@@ -91,22 +100,40 @@ class AlohaCutSushiEnv(AlohaBimanualEnv):
         self._stages = {"knife_grasped": False, "knife_drawn": False, "cut": False}
 
     def blade_cuts(self) -> bool:
-        """Whether the blade, where it is now, cuts through the roll's middle plane."""
-        knife = self.body_rot("knife").as_matrix()
-        blade_centre = self.body_pos("knife") + knife @ BLADE_POS
+        """Whether the blade, where it is now, cuts through the roll's middle plane.
+
+        The test is on the knife's rotation as scipy's ``Rotation`` gives it (orthonormalised).
+        It runs every physics step, so it is first decided on MuJoCo's own matrix, which differs
+        from that in the last bits only: where every tested quantity is farther than
+        ``CUT_TEST_MARGIN`` from its threshold the two agree, and only nearer is the rotation
+        built. A knife held high cannot cut and answers at once."""
+        if self.data.xpos[self._knife, 2] - BLADE_REACH >= BOARD_TOP + CUT_DEPTH:
+            return False
+        cuts, margin = self._cut_test(self.data.xmat[self._knife].reshape(3, 3))
+        if margin > CUT_TEST_MARGIN:
+            return cuts
+        return self._cut_test(self.body_rot("knife").as_matrix())[0]
+
+    def _cut_test(self, knife: np.ndarray) -> tuple[bool, float]:
+        """The cut test for the knife's rotation matrix ``knife``, and how near the nearest of
+        its four quantities lies to its threshold."""
+        d = self.data
+        blade_centre = d.xpos[self._knife] + knife @ BLADE_POS
         edge_z = blade_centre[2] - np.abs(knife[2]) @ BLADE_HALF
-        a, b = self.body_pos("sushi_a"), self.body_pos("sushi_b")
+        a, b = d.xpos[self._sushi_a], d.xpos[self._sushi_b]
         middle, axis = (a + b) / 2, (b - a) / np.linalg.norm(b - a)
         normal = knife[:, 1]  # the blade is thin along the knife's y
         across = np.linalg.norm(
             (blade_centre - middle)[:2] - axis[:2] * ((blade_centre - middle)[:2] @ axis[:2])
         )
-        return bool(
-            abs((blade_centre - middle) @ axis) < CUT_PLANE_TOL
-            and abs(normal @ axis) > CUT_ANGLE_COS
-            and across < BLADE_HALF[0] - 0.01
-            and edge_z < BOARD_TOP + CUT_DEPTH
+        tests = (  # (quantity, threshold, whether it must be below)
+            (abs((blade_centre - middle) @ axis), CUT_PLANE_TOL, True),
+            (abs(normal @ axis), CUT_ANGLE_COS, False),
+            (across, BLADE_HALF[0] - 0.01, True),
+            (edge_z, BOARD_TOP + CUT_DEPTH, True),
         )
+        cuts = all(q < t if below else q > t for q, t, below in tests)
+        return bool(cuts), float(min(abs(q - t) for q, t, _ in tests))
 
     def _after_substep(self) -> None:
         if self.data.eq_active[self._whole] and self.blade_cuts():

@@ -39,6 +39,7 @@ class TopologicalMap:
         w = np.linalg.norm(self.poses[i, :2] - self.poses[j, :2], axis=1) + 1e-6
         self._graph = csr_matrix((np.r_[w, w], (np.r_[i, j], np.r_[j, i])), shape=(n, n))
         self._paths: dict[int, np.ndarray] = {}
+        self._walks: dict[tuple[int, int], tuple[int, ...]] = {}
 
     @property
     def goal(self) -> int:
@@ -49,8 +50,17 @@ class TopologicalMap:
         return len(self.poses)
 
     def shortest_path(self, start: int, goal: int | None = None) -> list[int]:
-        """Node indices of the shortest path on the graph from ``start`` to ``goal`` (inclusive)."""
-        goal = self.goal if goal is None else goal
+        """Node indices of the shortest path on the graph from ``start`` to ``goal`` (inclusive).
+        Each path is walked once and kept: the nav loop asks for a few every step."""
+        return list(self._path(start, goal))
+
+    def _path(self, start: int, goal: int | None) -> tuple[int, ...]:
+        key = (int(start), self.goal if goal is None else goal)
+        if key not in self._walks:
+            self._walks[key] = tuple(self._walk(*key))
+        return self._walks[key]
+
+    def _walk(self, start: int, goal: int) -> list[int]:
         if goal not in self._paths:
             _, pred = dijkstra(self._graph, indices=goal, return_predecessors=True)
             self._paths[goal] = pred
@@ -65,11 +75,11 @@ class TopologicalMap:
 
     def hops(self, start: int, goal: int | None = None) -> int:
         """How many subgoals lie between ``start`` and ``goal`` on the shortest path."""
-        return len(self.shortest_path(start, goal)) - 1
+        return len(self._path(start, goal)) - 1
 
     def subgoal(self, closest: int) -> int:
         """The most immediate subgoal on the path from ``closest`` to the goal."""
-        path = self.shortest_path(closest)
+        path = self._path(closest, None)
         return path[1] if len(path) > 1 else path[0]
 
 

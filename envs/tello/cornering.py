@@ -14,7 +14,8 @@ from crossformer_bench.envs.nav.nav_env import ROBOT, NavEnv
 
 XML_DIR = Path(__file__).parent / "xmls"
 MASS = 0.08  # kg
-INERTIA = np.array([6.8e-5, 7.5e-5, 1.2e-4])  # kg m^2
+IX, IY, IZ = 6.8e-5, 7.5e-5, 1.2e-4  # kg m^2, principal inertia
+MAX_THRUST = 0.45  # N a rotor (the actuators' ctrlrange)
 ARM = 0.045  # m, each rotor hub's offset along x and along y
 YAW_COEF = 0.006  # N m of reaction torque per N of thrust
 ROTORS = ("rotor_fl", "rotor_fr", "rotor_rl", "rotor_rr")
@@ -24,13 +25,6 @@ ROTOR_SPIN = np.array([1.0, -1.0, -1.0, 1.0])
 MIXER = np.stack([np.ones(4), ROTOR_XY[:, 1], -ROTOR_XY[:, 0], YAW_COEF * ROTOR_SPIN])
 MIXER_INV = np.linalg.inv(MIXER)
 GRAVITY = 9.81
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """3-vector cross product (``np.cross`` costs ten times more at this size)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
 
 
 class TelloCorneringEnv(NavEnv):
@@ -80,7 +74,27 @@ class TelloCorneringEnv(NavEnv):
         self._body = self.model.body(ROBOT + "base").id
         self._command = (0.0, 0.0)
         self._yaw_ref = 0.0
+        if self._rotors.tolist() != list(range(self._rotors[0], self._rotors[0] + 4)):
+            raise ValueError(f"{self.robot_xml.name}: the rotor actuators must be consecutive")
+        self._rotor_slice = slice(int(self._rotors[0]), int(self._rotors[0]) + 4)
+        self._dt = self.model.opt.timestep
+        self._att_gains = (self.att_wn**2, 2 * self.att_zeta * self.att_wn)
         self._mat9 = np.zeros(9)
+        R = self._mat9.reshape(3, 3)  # a view: mju_quat2Mat fills it in place
+        A = np.zeros((3, 4))  # [desired attitude | force to apply]
+        r, v = self._root_q, self._root_v  # views into MjData, made once: it is never replaced
+        self._views = (
+            self.data.qpos[r : r + 3],
+            self.data.qpos[r + 3 : r + 7],
+            self.data.qvel[v : v + 6],  # linear (world), angular (body frame) velocity
+            R.T,
+            A,
+            A[:, 3],
+            np.zeros(3),  # desired body y before normalising
+            np.zeros(4),  # thrust and body torques
+        )
+        self._RtA, self._rotor = np.zeros((3, 4)), np.zeros(4)
+        self._rotor_ctrl = self.data.ctrl[self._rotor_slice]
 
     def _drive(self, v: float, w: float) -> None:
         self._command = (v, w)
@@ -93,29 +107,48 @@ class TelloCorneringEnv(NavEnv):
 
     def _after_substep(self) -> None:
         """The onboard flight controller: velocity and height loops, then attitude, then the
-        rotor mixer; it sets the rotor thrusts for the next physics step."""
-        d, dt = self.data, self.model.opt.timestep
+        rotor mixer; it sets the rotor thrusts for the next physics step.
+
+        It runs every physics step (100 a control step), so it is written on Python floats, with
+        numpy (BLAS) only for the dot and matrix products, which use fused multiply-adds that
+        plain Python cannot repeat: the arithmetic, and so every episode, is bit for bit that of
+        the plain numpy form (``tests/test_nav.py`` holds that form and checks the two agree)."""
+        pos, quat, qvel, Rt, A, f, y, u = self._views
         v_cmd, w_cmd = self._command
-        self._yaw_ref = self._yaw_ref + w_cmd * dt
-        q = d.qpos[self._root_q : self._root_q + 7]
-        mujoco.mju_quat2Mat(self._mat9, q[3:7])
-        R = self._mat9.reshape(3, 3)
-        vel = d.qvel[self._root_v : self._root_v + 3]
-        omega = d.qvel[self._root_v + 3 : self._root_v + 6]  # body frame for a free joint
-        heading = np.array([math.cos(self._yaw_ref), math.sin(self._yaw_ref), 0.0])
-        acc = self.k_vel * (v_cmd * heading - vel)
-        acc[2] = self.k_z * (self.flight_height - q[2]) - self.d_z * vel[2]
-        force = MASS * (acc + [0.0, 0.0, GRAVITY])
-        z_d = force / np.linalg.norm(force)
-        y_d = _cross(z_d, heading)
-        y_d /= math.sqrt(y_d @ y_d)
-        R_d = np.column_stack([_cross(y_d, z_d), y_d, z_d])
-        e = R_d.T @ R - R.T @ R_d
-        e_rot = 0.5 * np.array([e[2, 1], e[0, 2], e[1, 0]])
-        w_ref = np.array([0.0, 0.0, w_cmd])
-        torque = -INERTIA * (
-            self.att_wn**2 * e_rot + 2 * self.att_zeta * self.att_wn * (omega - R.T @ R_d @ w_ref)
-        ) + _cross(omega, INERTIA * omega)
-        thrust = float(force @ R[:, 2])
-        rotor = MIXER_INV @ np.r_[thrust, torque]
-        d.ctrl[self._rotors] = np.clip(rotor, 0.0, 0.45)
+        self._yaw_ref = yaw = self._yaw_ref + w_cmd * self._dt
+        mujoco.mju_quat2Mat(self._mat9, quat)
+        vx, vy, vz, ox, oy, oz = qvel.tolist()
+        hx, hy = math.cos(yaw), math.sin(yaw)  # the heading to fly, level
+        # Velocity and height loops: the force to apply (world frame), A's last column.
+        kv = self.k_vel
+        A[0, 3] = fx = MASS * (kv * (v_cmd * hx - vx) + 0.0)
+        A[1, 3] = fy = MASS * (kv * (v_cmd * hy - vy) + 0.0)
+        A[2, 3] = fz = MASS * (
+            self.k_z * (self.flight_height - float(pos[2])) - self.d_z * vz + GRAVITY
+        )
+        n = math.sqrt(f.dot(f))
+        zx, zy, zz = fx / n, fy / n, fz / n  # desired body z: along the force
+        y[0], y[1], y[2] = yx, yy, yz = zy * 0.0 - zz * hy, zz * hx - zx * 0.0, zx * hy - zy * hx
+        n = math.sqrt(y.dot(y))
+        yx, yy, yz = yx / n, yy / n, yz / n  # desired body y: z x heading, normalised
+        # The desired attitude R_d (A's first three columns); then R^T A = [P | R^T f] with
+        # P = R^T R_d, whose transpose is R_d^T R, so the rotation error's vee comes from
+        # e = R_d^T R - R^T R_d = P^T - P, and the collective thrust is (R^T f)_z.
+        A[0, 0], A[0, 1], A[0, 2] = yy * zz - yz * zy, yx, zx
+        A[1, 0], A[1, 1], A[1, 2] = yz * zx - yx * zz, yy, zy
+        A[2, 0], A[2, 1], A[2, 2] = yx * zy - yy * zx, yz, zz
+        (_, p01, p02, _), (p10, _, p12, _), (p20, p21, p22, thrust) = Rt.dot(
+            A, out=self._RtA
+        ).tolist()
+        a, b = self._att_gains
+        iox, ioy, ioz = IX * ox, IY * oy, IZ * oz
+        u[0] = thrust
+        u[1] = -IX * (a * (0.5 * (p12 - p21)) + b * (ox - p02 * w_cmd)) + (oy * ioz - oz * ioy)
+        u[2] = -IY * (a * (0.5 * (p20 - p02)) + b * (oy - p12 * w_cmd)) + (oz * iox - ox * ioz)
+        u[3] = -IZ * (a * (0.5 * (p01 - p10)) + b * (oz - p22 * w_cmd)) + (ox * ioy - oy * iox)
+        ctrl = self._rotor_ctrl
+        t0, t1, t2, t3 = MIXER_INV.dot(u, out=self._rotor).tolist()  # the rotor forces, clipped:
+        ctrl[0] = 0.0 if t0 <= 0.0 else (MAX_THRUST if t0 >= MAX_THRUST else t0)
+        ctrl[1] = 0.0 if t1 <= 0.0 else (MAX_THRUST if t1 >= MAX_THRUST else t1)
+        ctrl[2] = 0.0 if t2 <= 0.0 else (MAX_THRUST if t2 >= MAX_THRUST else t2)
+        ctrl[3] = 0.0 if t3 <= 0.0 else (MAX_THRUST if t3 >= MAX_THRUST else t3)
