@@ -46,6 +46,11 @@ class Policy(ABC):
     def act(self, observation: dict[str, Any]) -> np.ndarray:
         """Return the next action chunk, shape ``(horizon, action_dim)``."""
 
+    def observe(self, observation: dict[str, Any]) -> None:  # noqa: B027 - optional hook
+        """Take in the observation of a step that asks no chunk (receding-horizon execution
+        runs a queued action): a policy with an observation history keeps it, so its frames
+        stay one step apart, as in training. The default ignores it."""
+
     def batch_key(self) -> Hashable | None:
         """Policies (of one class) with the same key answer together in one ``act_batch`` call,
         e.g. those sharing a model and a head; None, the default, never batches this one."""
@@ -199,16 +204,20 @@ class ChunkExecutor:
         )
 
     def __call__(self, observation: dict[str, Any]) -> np.ndarray:
-        """This step's action, asking the policy for a chunk when one is needed."""
+        """This step's action, asking the policy for a chunk when one is needed (else showing it
+        the observation: ``Policy.observe``)."""
         if self.needs_query():
             self.push(self.policy.act(observation))
+        else:
+            self.policy.observe(observation)
         return self.next_action()
 
     def next_actions(self, observation: dict[str, Any]) -> np.ndarray:
         """Every action to run before the policy is queried again, shape ``(k, action_dim)``:
         the executed part of a new chunk (receding) or this step's action (ensemble). A policy
-        server returns these, so its client runs them whole."""
+        server returns these, so its client runs them whole (and the policy sees only the
+        observations it is queried with)."""
         actions = [self(observation)]
         while self.mode == "receding" and self._queue:
-            actions.append(self(observation))
+            actions.append(self.next_action())
         return np.stack(actions)

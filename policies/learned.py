@@ -163,13 +163,18 @@ class CheckpointPolicy(Policy):
         batches along the batch dim."""
         return (id(self.model), self.device, self.head, self.cameras, self.embodiment.proprio)
 
-    def _prepare(self, observation: dict[str, Any]) -> dict:
-        """Take in this step's observation (its step goals, the history) and return the model's
-        batch of one; ``act`` and ``act_batch`` share it."""
+    def observe(self, observation: dict[str, Any]) -> None:
+        """Take in this step's observation: its step goals, and a frame of the history (every
+        step, queried or not, so the window's frames are consecutive steps as in training)."""
         for cam, key in spec.STEP_GOALS.items():
             if cam in self.cameras:
                 self._set_goal(cam, observation.get(key))
         self._history.append(self._frame(observation))
+
+    def _prepare(self, observation: dict[str, Any]) -> dict:
+        """Take in this step's observation and return the model's batch of one; ``act`` and
+        ``act_batch`` share it."""
+        self.observe(observation)
         return self._batch()
 
     def _finish(self, chunks: torch.Tensor) -> np.ndarray:

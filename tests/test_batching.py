@@ -337,3 +337,87 @@ def test_fewer_than_one_env_per_worker_is_refused(tmp_path):
     result = CliRunner().invoke(app, [*args, "--out", str(tmp_path / "cli")], env=env)
     assert result.exit_code != 0 and "--envs-per-worker" in result.output
     assert not (tmp_path / "cli").exists()
+
+
+# -- (d) receding execution still shows the policy every step's observation ------------------
+
+
+class _Watching(_Counting):
+    """``_Counting`` that notes which observations it was asked with and which it was shown."""
+
+    def __init__(self, env=None, horizon=3):
+        super().__init__(env, horizon)
+        self.asked, self.shown = [], []
+
+    def act(self, observation):
+        self.asked.append(observation["x"])
+        return super().act(observation)
+
+    def observe(self, observation):
+        self.shown.append(observation["x"])
+
+
+def test_queued_steps_show_the_policy_their_observation_alone_and_in_a_group():
+    alone = ChunkExecutor(_Watching(), execute=3)
+    alone.reset({})
+    for t in range(7):
+        alone({"x": float(t)})
+    assert alone.policy.asked == [0.0, 3.0, 6.0]
+    assert alone.policy.shown == [1.0, 2.0, 4.0, 5.0]
+    served = ChunkExecutor(_Watching(), execute=3)
+    served.reset({})
+    assert len(served.next_actions({"x": 0.0})) == 3 and served.policy.shown == []
+
+
+def test_the_runner_shows_every_step_to_the_policy_k_envs_at_a_time(monkeypatch, tmp_path):
+    """Through the runner's lockstep loop, K = 1 and K = 3: a policy queried every third step
+    sees every step's observation once, either asked or shown."""
+    watched = []
+
+    class Toy(_Watching):
+        def __init__(self, env):
+            super().__init__(env, horizon=3)
+            self.action_space = env.action_space
+
+        def reset(self, task, seed=None):
+            self.asked, self.shown = [], []  # this episode's
+            watched.append(self)
+
+        def act(self, observation):
+            self.asked.append(len(self.asked) + len(self.shown))
+            return np.zeros((self.horizon, 2))
+
+        def observe(self, observation):
+            self.shown.append(len(self.asked) + len(self.shown))
+
+    monkeypatch.setattr(runner, "make_policy", lambda name, env, **kw: Toy(env))
+    cfg = RunConfig("toy", "paper", trials=3, image_size=8)
+    for k in (1, 3):
+        watched = []
+        records = evaluate([TOY_SPEC], cfg, tmp_path / f"k{k}", envs_per_worker=k)
+        steps = sum(r["steps"] for r in records)
+        assert len(watched) == 3 and sum(len(p.asked + p.shown) for p in watched) == steps > 9
+        for p in watched:
+            assert sorted(p.asked + p.shown) == list(range(len(p.asked + p.shown)))
+            assert p.asked == list(range(0, len(p.asked) * 3, 3))
+
+
+def test_the_crossformer_history_holds_consecutive_steps_under_receding_execution(ckpt, tmp_path):
+    """Run through the runner's lockstep loop: the window the model reads at a query is the last
+    ``window`` steps, not the last ``window`` queries."""
+    env = gym.make(CARROT, image_size=16)
+    policy = CrossFormerPolicy(env, checkpoint=ckpt)
+    executor = ChunkExecutor(policy, execute=4)
+    obs, info = env.reset(seed=0)
+    executor.reset(info["task"], seed=0)
+    seen = []
+    for _ in range(9):
+        seen.append(obs["image_primary"].copy())
+        action = executor(obs)
+        obs, *_ = env.step(action)
+    window = policy.config.window
+    kept = [f["image_primary"] for f in policy._history]
+    assert len(kept) == min(window, 9)
+    for got, want in zip(kept, seen[-len(kept) :], strict=True):
+        np.testing.assert_array_equal(got, want)
+    env.close()

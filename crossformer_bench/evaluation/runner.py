@@ -411,6 +411,11 @@ def run_episodes(jobs: Sequence[Job], cache: Cache) -> list[dict[str, Any]]:
                     e.fail(chunk)  # a remote policy gone: this episode fails, the others go on
                 else:
                     e.executor.push(chunk)
+            asked = {id(e) for e in ask}
+            for e in live:
+                if id(e) not in asked:
+                    current = [e.job]
+                    e.executor.policy.observe(e.obs)  # a queued action runs: history goes on
             for e in live:
                 if not e.done:
                     current = [e.job]
