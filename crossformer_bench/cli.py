@@ -927,6 +927,54 @@ def references_cmd(
         console.print(f"{policy}: {n} rows on {board / leaderboard.BOARD_FILE}")
 
 
+@app.command("report")
+def report_cmd(
+    columns: Annotated[
+        list[str],
+        typer.Argument(
+            help="Columns, in order: an `evaluate` output folder (labelled by its policy), or "
+            "LABEL=RUN[,RUN...] gathering several runs, each holding its own rows (e.g. "
+            "Single-Robot=results/sr-widowx,results/sr-aloha).",
+            show_default=False,
+        ),
+    ],
+    out: Annotated[Path, typer.Option(help="Folder for report.md, report.csv and the plots.")],
+) -> None:
+    """The paper's comparison from our runs: its detailed table (scores with intervals and trial
+    counts, embodiment and overall averages, the Go1 out of the second average) beside the
+    paper's three columns, a CSV, and bar plots after its figures 4 and 5."""
+    from crossformer_bench.evaluation.report import ReportError, build_report, write_report
+
+    parsed = []
+    for arg in columns:
+        label, sep, runs = arg.partition("=")
+        if not sep:
+            label, runs = "", arg
+        paths = [r for r in runs.split(",") if r]
+        if sep and (not label or not paths):
+            raise typer.BadParameter(f"{arg!r}: a column is RUN or LABEL=RUN[,RUN...]")
+        parsed.append([label, paths])
+    for column in parsed:  # a bare folder: its policy's name, the folder's beside a repeat
+        if not column[0]:
+            cfg = Path(column[1][0]) / "run.json"
+            try:
+                column[0] = str(json.loads(cfg.read_text())["policy"])
+            except (OSError, ValueError, KeyError, TypeError):
+                column[0] = Path(column[1][0]).name
+    labels = [c[0] for c in parsed]
+    for column in parsed:
+        if labels.count(column[0]) > 1 and "=" not in column[0]:
+            column[0] = f"{column[0]} ({Path(column[1][0]).name})"
+    try:
+        report = build_report([(label, runs) for label, runs in parsed])
+        written = write_report(report, out)
+    except ReportError as e:
+        err_console.print(f"[red]error:[/] {e}", highlight=False)
+        raise typer.Exit(1) from None
+    console.print(Markdown((out / "report.md").read_text()))
+    console.print(f"Wrote {', '.join(str(p) for p in written)}")
+
+
 @leaderboard_app.command("show")
 def leaderboard_show_cmd(
     board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,

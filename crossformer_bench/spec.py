@@ -137,6 +137,8 @@ class EnvSpec:
     entry_point: str | None = None
     trial_unit: str = "trials"
     paper_score: float | None = None
+    paper_single_robot: float | None = None
+    paper_best_prior: float | None = None
     evaluated: bool = True
     beside_paper: bool = False
     dataset: str | None = None
@@ -165,7 +167,10 @@ _RACECAR = "crossformer_bench.envs.racecar"
 _KUKA = "crossformer_bench.envs.kuka"
 _XARM = "crossformer_bench.envs.xarm"
 
-# ``paper_score`` is CrossFormer's score in the paper's detailed results table, for reference.
+# ``paper_score`` is CrossFormer's score in the paper's detailed results table, for reference;
+# ``paper_single_robot`` and ``paper_best_prior`` are that table's other two columns (the same
+# architecture on the target dataset alone; the best prior method of the setting: Octo for the
+# WidowX, OpenVLA for the Franka, ACT for ALOHA, ViNT for LoCoBot and Tello, none for the Go1).
 ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
     {
         s.id: s
@@ -180,6 +185,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 60,
                 f"{_WIDOWX}.spoon_on_cloth:WidowXSpoonOnClothEnv",
                 paper_score=0.25,
+                paper_single_robot=0.25,
+                paper_best_prior=0.25,
             ),
             EnvSpec(
                 "CrossFormer/WidowX-CarrotOnPlate-v0",
@@ -191,6 +198,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 60,
                 f"{_WIDOWX}.carrot_on_plate:WidowXCarrotOnPlateEnv",
                 paper_score=0.33,
+                paper_single_robot=0.67,
+                paper_best_prior=0.25,
             ),
             EnvSpec(
                 "CrossFormer/WidowX-MushroomInPot-v0",
@@ -202,6 +211,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 60,
                 f"{_WIDOWX}.mushroom_in_pot:WidowXMushroomInPotEnv",
                 paper_score=0.25,
+                paper_single_robot=0.0,
+                paper_best_prior=0.17,
             ),
             EnvSpec(
                 "CrossFormer/WidowX-ClothOnSaucer-v0",
@@ -213,6 +224,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 60,
                 f"{_WIDOWX}.cloth_on_saucer:WidowXClothOnSaucerEnv",
                 paper_score=0.75,
+                paper_single_robot=0.75,
+                paper_best_prior=0.67,
             ),
             EnvSpec(
                 "CrossFormer/Franka-SweepPinecones-v0",
@@ -224,6 +237,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 450,
                 f"{_FRANKA}.sweep_pinecones:FrankaSweepPineconesEnv",
                 paper_score=0.41,
+                paper_single_robot=0.41,
+                paper_best_prior=0.52,
             ),
             EnvSpec(
                 "CrossFormer/Franka-FlipPot-v0",
@@ -235,6 +250,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 300,
                 f"{_FRANKA}.flip_pot:FrankaFlipPotEnv",
                 paper_score=0.83,
+                paper_single_robot=0.83,
+                paper_best_prior=0.67,
             ),
             EnvSpec(
                 "CrossFormer/ALOHA-Uncap-v0",
@@ -246,6 +263,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 400,
                 f"{_ALOHA}.uncap:AlohaUncapEnv",
                 paper_score=0.80,
+                paper_single_robot=0.6,
+                paper_best_prior=0.7,
             ),
             EnvSpec(
                 "CrossFormer/ALOHA-CutSushi-v0",
@@ -257,6 +276,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 400,
                 f"{_ALOHA}.cut_sushi:AlohaCutSushiEnv",
                 paper_score=0.60,
+                paper_single_robot=0.4,
+                paper_best_prior=0.3,
             ),
             EnvSpec(
                 "CrossFormer/LoCoBot-ObstacleAvoidance-v0",
@@ -269,6 +290,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 f"{_LOCOBOT}.obstacle_avoidance:LoCoBotObstacleAvoidanceEnv",
                 trial_unit="locations",
                 paper_score=0.95,
+                paper_single_robot=0.95,
+                paper_best_prior=0.3,
             ),
             EnvSpec(
                 "CrossFormer/LoCoBot-Cornering-v0",
@@ -281,6 +304,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 f"{_LOCOBOT}.cornering:LoCoBotCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.95,
+                paper_single_robot=0.95,
+                paper_best_prior=0.85,
             ),
             EnvSpec(
                 "CrossFormer/LoCoBot-SharpCornering-v0",
@@ -293,6 +318,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 f"{_LOCOBOT}.sharp_cornering:LoCoBotSharpCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.88,
+                paper_single_robot=0.85,
+                paper_best_prior=0.3,
             ),
             EnvSpec(
                 "CrossFormer/Go1-Walk-v0",
@@ -305,6 +332,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 "crossformer_bench.envs.go1.walk:Go1WalkEnv",
                 trial_unit="25-minute run(s)",
                 paper_score=1.0,
+                paper_single_robot=1.0,
                 max_trials=GO1_MAX_TRIALS,
             ),
             EnvSpec(
@@ -318,6 +346,8 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
                 f"{_TELLO}.cornering:TelloCorneringEnv",
                 trial_unit="locations",
                 paper_score=0.82,
+                paper_single_robot=0.68,
+                paper_best_prior=0.68,
             ),
             # Rows the benchmark adds beside the paper's (``--suite headroom``).
             EnvSpec(

@@ -145,7 +145,7 @@ def reference_scores(
     return {p: by_env for p, by_env in out.items() if by_env}
 
 
-def _task_text(spec: EnvSpec) -> str:
+def task_text(spec: EnvSpec) -> str:
     """The task as the paper's table words it; a row added beside the paper's says which it is."""
     text = spec.task[:1].upper() + spec.task[1:]
     return f"{text} ({spec.id.split('/')[-1]})" if spec.beside_paper else text
@@ -197,7 +197,7 @@ def render_markdown(
     for embodiment, group in _by_embodiment(results).items():
         for i, r in enumerate(group):
             first = embodiment if i == 0 else ""
-            lines.append(row(first, _task_text(r.spec), r.score, r.trials, r.ci, r.spec.id))
+            lines.append(row(first, task_text(r.spec), r.score, r.trials, r.ci, r.spec.id))
         if len(group) > 1:
             a = averages[embodiment]
             lines.append(row("", f"*{a.label}*", a.score, a.trials))
