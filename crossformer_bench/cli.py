@@ -453,7 +453,7 @@ def train_cmd(
     data: Annotated[Path, typer.Option(exists=True, help="A mixture folder (from `generate`).")],
     out: Annotated[Path, typer.Option(help="Run folder (checkpoints, logs, learning curve).")],
     policy: Annotated[
-        str, typer.Option(help="Trainable policy: crossformer or mlp.")
+        str, typer.Option(help="Trainable policy: crossformer, mlp or act (`configs` lists them).")
     ] = "crossformer",
     config: Annotated[
         str, typer.Option(help="Model config (see `crossformer-bench configs`).")
@@ -562,10 +562,21 @@ def configs_cmd() -> None:
                 f"{n / 1e6:.2f}M",
                 str(cfg.image_size),
                 str(cfg.window),
-                str(cfg.layers),
-                str(getattr(cfg, "token_dim", getattr(cfg, "width", ""))),
+                _layers(cfg),
+                str(
+                    next(
+                        getattr(cfg, f) for f in ("token_dim", "width", "hidden") if hasattr(cfg, f)
+                    )
+                ),
             )
     console.print(table)
+
+
+def _layers(cfg) -> str:
+    """A config's transformer depth: its layers, or an encoder-decoder's (ACT) as enc + dec."""
+    if hasattr(cfg, "layers"):
+        return str(cfg.layers)
+    return f"{cfg.encoder_layers} + {cfg.decoder_layers}"
 
 
 def _print_mixture(mixture, roots: dict[str, Path] | None = None) -> None:

@@ -15,6 +15,10 @@ from typing import Any
 
 import gymnasium as gym
 
+from crossformer_bench.policies.act.configuration import CONFIGS as ACT_CONFIGS
+from crossformer_bench.policies.act.configuration import get_config as act_config
+from crossformer_bench.policies.act.modeling import ACTModel
+from crossformer_bench.policies.act.policy import ACTPolicy
 from crossformer_bench.policies.base import ChunkExecutor, Policy, PolicyUnavailable
 from crossformer_bench.policies.blind import MeanActionPolicy, ReplayPolicy
 from crossformer_bench.policies.crossformer.configuration import CONFIGS as CROSSFORMER_CONFIGS
@@ -40,6 +44,8 @@ POLICIES: dict[str, Callable[..., Policy]] = {
     "crossformer": CrossFormerPolicy,
     # A proprio-only MLP: the small BC reference of the Go1 rows, a no-vision floor on ALOHA.
     "mlp": MLPPolicy,
+    # ACT (action chunking with transformers): the best prior method on ALOHA.
+    "act": ACTPolicy,
     # A policy served over a websocket (`crossformer-bench serve`, or an openpi-style server).
     "remote": RemotePolicy,
 }
@@ -60,6 +66,7 @@ LEARNED: dict[str, LearnedPolicy] = {
         "crossformer", tuple(CROSSFORMER_CONFIGS), crossformer_config, CrossFormerModel
     ),
     "mlp": LearnedPolicy("mlp", tuple(MLP_CONFIGS), mlp_config, MLPModel),
+    "act": LearnedPolicy("act", tuple(ACT_CONFIGS), act_config, ACTModel),
 }
 
 

@@ -1,5 +1,6 @@
 """A built wheel holds every scene XML, mesh, licence and shipped checkpoint the tree has, under
-the import names the code looks them up by (``crossformer_bench.envs`` and ``.assets``)."""
+the import names the code looks them up by (``crossformer_bench.envs``, ``.policies`` and
+``.assets``), every policy package among them."""
 
 from __future__ import annotations
 
@@ -9,7 +10,11 @@ import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).parents[1]
-MAPPED = {"envs": "crossformer_bench/envs", "assets": "crossformer_bench/assets"}
+MAPPED = {
+    "envs": "crossformer_bench/envs",
+    "policies": "crossformer_bench/policies",
+    "assets": "crossformer_bench/assets",
+}
 
 
 def test_wheel_ships_every_data_file(tmp_path):

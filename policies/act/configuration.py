@@ -1,0 +1,127 @@
+"""ACT's typed config and its named sizes (``cpu``, ``tiny``).
+
+ACT controls the bimanual head only (ALOHA): the three camera views through one shared
+ResNet-style encoder, the 14 joint values, and a latent style variable; chunk 100, temporally
+ensembled at evaluation, as the ACT paper runs it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+from types import MappingProxyType
+from typing import Any
+
+from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
+from crossformer_bench.policies.crossformer.configuration import EncoderConfig
+
+HEADS = ("bimanual",)
+DEFAULT_EXECUTION = MappingProxyType({"bimanual": {"mode": "ensemble", "execute": None}})
+
+
+@dataclass(frozen=True)
+class ACTConfig:
+    """The architecture. ``hidden`` is the transformer width; ``encoder_layers`` and
+    ``decoder_layers`` the policy's transformer encoder (over image, proprio and latent tokens)
+    and decoder (the chunk's queries); ``cvae_layers`` the CVAE encoder's (over the action chunk
+    and proprio, training only); ``latent_dim`` the style variable's size and ``kl_weight`` its
+    KL term's weight in the loss (ACT: 10). ``window`` is 1: ACT sees the current frame."""
+
+    name: str = "cpu"
+    image_size: int = 64
+    window: int = 1
+    hidden: int = 128
+    attention_heads: int = 4
+    mlp_dim: int = 512
+    encoder_layers: int = 2
+    decoder_layers: int = 2
+    cvae_layers: int = 2
+    latent_dim: int = 32
+    kl_weight: float = 10.0
+    dropout: float = 0.1
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    heads: tuple[str, ...] = HEADS
+    execution: dict[str, dict[str, Any]] = field(
+        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
+    )
+
+    def __post_init__(self):
+        def bad(name, value, why):
+            raise ValueError(f"ACTConfig.{name} = {value!r}: {why}")
+
+        for name in (
+            "image_size",
+            "window",
+            "hidden",
+            "attention_heads",
+            "mlp_dim",
+            "encoder_layers",
+            "decoder_layers",
+            "cvae_layers",
+            "latent_dim",
+        ):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                bad(name, v, "must be a positive integer")
+        if self.window != 1:
+            bad("window", self.window, "ACT reads the current frame only: 1")
+        if self.hidden % self.attention_heads:
+            bad("hidden", self.hidden, f"not divisible by {self.attention_heads} heads")
+        if self.image_size % self.encoder.stride:
+            bad(
+                "image_size", self.image_size, f"not a multiple of the stride {self.encoder.stride}"
+            )
+        if not 0.0 <= self.dropout < 1.0:
+            bad("dropout", self.dropout, "must be in [0, 1)")
+        if not self.kl_weight >= 0.0:
+            bad("kl_weight", self.kl_weight, "must be >= 0")
+        if tuple(self.heads) != HEADS:
+            bad("heads", self.heads, f"ACT has the bimanual head only: {HEADS}")
+        check_execution("ACTConfig", self.heads, self.execution)
+
+    @property
+    def tokens_per_image(self) -> int:
+        return (self.image_size // self.encoder.stride) ** 2
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["heads"] = list(self.heads)
+        d["encoder"]["widths"] = list(self.encoder.widths)
+        d["encoder"]["blocks"] = list(self.encoder.blocks)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ACTConfig:
+        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
+        check_fields(cls, "ACT", d)
+        enc = d["encoder"]
+        names = {f.name for f in fields(EncoderConfig)}
+        if not isinstance(enc, dict) or set(enc) != names:
+            raise ValueError(f"ACT config: encoder must have exactly {sorted(names)}")
+        encoder = EncoderConfig(
+            **{**enc, "widths": tuple(enc["widths"]), "blocks": tuple(enc["blocks"])}
+        )
+        return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
+
+
+CONFIGS = MappingProxyType(
+    {
+        "cpu": lambda: ACTConfig(),
+        "tiny": lambda: ACTConfig(
+            name="tiny",
+            image_size=16,
+            hidden=32,
+            attention_heads=2,
+            mlp_dim=64,
+            encoder_layers=1,
+            decoder_layers=1,
+            cvae_layers=1,
+            latent_dim=8,
+            encoder=EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4),
+        ),
+    }
+)
+
+
+def get_config(name: str, **overrides: Any) -> ACTConfig:
+    """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
+    return named_config(CONFIGS, "ACT", name, **overrides)
