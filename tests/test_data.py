@@ -274,6 +274,14 @@ def test_mixture_names_and_errors():
         FAST: pytest.approx(0.5),
         "aloha_sim": pytest.approx(0.5),
     }
+    arms = get_mixture("head:single_arm").weights
+    assert set(arms) == {n for n, d in DATASETS.items() if d.head == "single_arm"}
+    paper = get_mixture("crossformer_paper").weights
+    assert arms["widowx_sim"] / arms["franka_sim"] == pytest.approx(
+        paper["widowx_sim"] / paper["franka_sim"]
+    )
+    with pytest.raises(ValueError, match="no dataset of head 'legs'"):
+        get_mixture("head:legs")
 
 
 # ----- training windows --------------------------------------------------------------------------

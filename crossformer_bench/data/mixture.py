@@ -96,13 +96,23 @@ def uniform_mixture(datasets=None) -> Mixture:
 
 
 def get_mixture(name: str, datasets=None) -> Mixture:
-    """``crossformer_paper``, ``uniform``, or ``single:<dataset>`` (one dataset, the paper's
-    single-robot baseline)."""
+    """``crossformer_paper``, ``uniform``, ``single:<dataset>`` (one dataset, the paper's
+    single-robot baseline), or ``head:<head>`` (the paper's weights over the datasets of one
+    action head: ``head:single_arm`` is the single-arm data an Octo-like policy trains on,
+    ``head:nav`` the GNM stand-ins of the navigation single-robot baseline)."""
     datasets = DATASETS if datasets is None else datasets
     if name == "crossformer_paper":
         return paper_mixture(datasets)
     if name == "uniform":
         return uniform_mixture(datasets)
+    if name.startswith("head:"):
+        head = name.removeprefix("head:")
+        names = [n for n, ds in datasets.items() if ds.head == head]
+        if not names:
+            heads = sorted({ds.head for ds in datasets.values()})
+            raise ValueError(f"mixture {name!r}: no dataset of head {head!r}; heads: {heads}")
+        restricted = paper_mixture(datasets).restricted(names)
+        return Mixture(name, restricted.weights)
     if name.startswith("single:"):
         ds = name.removeprefix("single:")
         if ds not in datasets:
@@ -111,8 +121,8 @@ def get_mixture(name: str, datasets=None) -> Mixture:
             )
         return Mixture(name, MappingProxyType({ds: 1.0}))
     raise ValueError(
-        f"unknown mixture {name!r}; valid: crossformer_paper, uniform, single:<dataset> with "
-        f"<dataset> one of {', '.join(datasets)}"
+        f"unknown mixture {name!r}; valid: crossformer_paper, uniform, head:<head>, "
+        f"single:<dataset> with <dataset> one of {', '.join(datasets)}"
     )
 
 
