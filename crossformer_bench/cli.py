@@ -238,6 +238,13 @@ def evaluate_cmd(
             "(repeatable or comma-separated, e.g. --execute nav=2). Recorded in run.json.",
         ),
     ] = None,
+    localizer: Annotated[
+        str,
+        typer.Option(
+            help="Navigation envs' localizer: truth (the robot's pose) or policy (the policy's "
+            "own, e.g. the vint policy's distance head). The metric is ground truth either way.",
+        ),
+    ] = "truth",
     backend: BackendOption = "process",
     ray_address: RayAddressOption = None,
     env_ids: Annotated[
@@ -283,6 +290,15 @@ def evaluate_cmd(
         execution = execution_text(parse_execution(",".join(execute or []))) or None
     except ValueError as e:
         raise typer.BadParameter(str(e), param_hint="--execute") from None
+    if localizer not in ("truth", "policy"):
+        raise typer.BadParameter(
+            f"unknown localizer {localizer!r}; valid: truth, policy", param_hint="--localizer"
+        )
+    if localizer == "policy" and not hasattr(factory, "localizer"):
+        raise typer.BadParameter(
+            f"policy {policy!r} has no localizer (the vint policy has one)",
+            param_hint="--localizer",
+        )
     proto = PROTOCOLS[protocol]
     wanted = [v for item in (suite or []) + (env_ids or []) for v in item.split(",") if v]
     specs, missing = _resolve_suite(wanted or ["paper"])
@@ -304,6 +320,7 @@ def evaluate_cmd(
         image_size=image_size,
         url=url,
         execution=execution,
+        localizer=None if localizer == "truth" else localizer,
     )
 
     columns = (
@@ -453,7 +470,10 @@ def train_cmd(
     data: Annotated[Path, typer.Option(exists=True, help="A mixture folder (from `generate`).")],
     out: Annotated[Path, typer.Option(help="Run folder (checkpoints, logs, learning curve).")],
     policy: Annotated[
-        str, typer.Option(help="Trainable policy: crossformer, mlp or act (`configs` lists them).")
+        str,
+        typer.Option(
+            help="Trainable policy: crossformer, mlp, act or vint (`configs` lists them)."
+        ),
     ] = "crossformer",
     config: Annotated[
         str, typer.Option(help="Model config (see `crossformer-bench configs`).")

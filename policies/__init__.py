@@ -32,6 +32,10 @@ from crossformer_bench.policies.mlp.policy import MLPPolicy
 from crossformer_bench.policies.random_policy import RandomPolicy
 from crossformer_bench.policies.remote import RemotePolicy
 from crossformer_bench.policies.scripted import ScriptedPolicy
+from crossformer_bench.policies.vint.configuration import CONFIGS as VINT_CONFIGS
+from crossformer_bench.policies.vint.configuration import get_config as vint_config
+from crossformer_bench.policies.vint.modeling import ViNTModel
+from crossformer_bench.policies.vint.policy import ViNTPolicy
 
 POLICIES: dict[str, Callable[..., Policy]] = {
     "scripted": ScriptedPolicy,
@@ -46,6 +50,8 @@ POLICIES: dict[str, Callable[..., Policy]] = {
     "mlp": MLPPolicy,
     # ACT (action chunking with transformers): the best prior method on ALOHA.
     "act": ACTPolicy,
+    # A ViNT-like navigation policy: the best prior method on LoCoBot and the Tello.
+    "vint": ViNTPolicy,
     # A policy served over a websocket (`crossformer-bench serve`, or an openpi-style server).
     "remote": RemotePolicy,
 }
@@ -67,6 +73,7 @@ LEARNED: dict[str, LearnedPolicy] = {
     ),
     "mlp": LearnedPolicy("mlp", tuple(MLP_CONFIGS), mlp_config, MLPModel),
     "act": LearnedPolicy("act", tuple(ACT_CONFIGS), act_config, ACTModel),
+    "vint": LearnedPolicy("vint", tuple(VINT_CONFIGS), vint_config, ViNTModel),
 }
 
 

@@ -18,6 +18,10 @@ proportion to its mixture weight. A sample for frame ``t`` (the CrossFormer/Octo
   action repeated), normalised by the dataset's statistics, padded to the largest chunk and action
   dimension of the mixture; ``action_pad_mask`` marks the real entries.
 - ``head_mask``: one-hot over ``spec.HEADS``, and ``dataset`` the dataset's index.
+- Where the mixture has the navigation view, ``task["future_image_nav"]`` and
+  ``task["future_steps"]``: a frame of the same episode up to ``FUTURE_HORIZON`` steps ahead and
+  its distance in steps (the target of a temporal-distance head, as ViNT trains its localizer);
+  zeros and masked for the other embodiments.
 
 ``split`` holds out a fixed share of each dataset's episodes (``"val"``) from the rest
 (``"train"``), chosen by a permutation seeded by the dataset's name, so the split is the same in
@@ -49,6 +53,10 @@ from crossformer_bench.data.mixture import Mixture
 HEAD_NAMES = tuple(spec.HEADS)
 SPLITS = ("train", "val")
 VAL_FRACTION = 0.05
+# The view whose future frames are the temporal-distance targets, and how far ahead they lie at
+# most (ViNT's distance head predicts up to 20 steps).
+FUTURE_VIEW = spec.IMAGE_NAV
+FUTURE_HORIZON = 20
 
 
 @dataclass
@@ -266,6 +274,19 @@ class TrainingWindows(Dataset):
             real = idx < n
             a[i, : head.chunk, : head.action_dim] = actions[np.minimum(idx, n - 1)]
             mask[i, : head.chunk, : head.action_dim] = (real & pad[i])[:, None]
+        if FUTURE_VIEW in self.image_keys:
+            # Navigation's temporal-distance target (ViNT's distance head): a frame of the same
+            # episode at most FUTURE_HORIZON steps ahead, and how many steps ahead it is. Drawn
+            # last, so every draw above is what it is without it.
+            future = f"future_{FUTURE_VIEW}"
+            if FUTURE_VIEW in emb.cameras:
+                future_t = int(rng.integers(t, min(n, t + FUTURE_HORIZON + 1)))
+                task[future] = g["obs"][FUTURE_VIEW][future_t]
+                task["future_steps"] = np.int64(future_t - t)
+            else:
+                task[future] = self._image_zeros(1)[0]
+                task["future_steps"] = np.int64(0)
+            task_mask[future] = FUTURE_VIEW in emb.cameras
         head_mask = np.array([h == emb.head for h in HEAD_NAMES])
         return {
             "observation": obs,

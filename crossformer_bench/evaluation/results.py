@@ -171,6 +171,7 @@ def render_markdown(
         "",
         f"Policy `{config.policy}`"
         + (f", checkpoint `{config.checkpoint}`" if config.checkpoint else "")
+        + (f"; navigation localised by the {config.localizer}" if config.localizer else "")
         + f"; protocol `{proto.name}` ({proto.description}); image size {config.image_size}; "
         f"crossformer-bench {config.benchmark_version}.",
         "",

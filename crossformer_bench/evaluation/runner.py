@@ -73,6 +73,9 @@ class RunConfig:
     # How the chunks run where not as the policy says (``parse_execution``'s canonical text,
     # e.g. "nav=2"): part of the run, so episodes of two execution modes never pool.
     execution: str | None = None
+    # Where a navigation env's localizer comes from: None, the ground truth (the default), or
+    # "policy", the policy's own (``policy.localizer()``, e.g. the ViNT-like distance head).
+    localizer: str | None = None
 
 
 @dataclass(frozen=True)
@@ -336,11 +339,23 @@ def _slot(job: Job, slot: int, cache: Cache) -> tuple[gym.Env, ChunkExecutor]:
         if cfg.url:
             kwargs["url"] = cfg.url
         policy = make_policy(cfg.policy, env, **kwargs)
+        if cfg.localizer == "policy":
+            _use_policy_localizer(env, policy, spec.id)
         execution = policy.chunk_execution()
         head = EMBODIMENTS[spec.embodiment].head
         execution.update(parse_execution(cfg.execution or "").get(head, {}))
         cache[(spec.id, slot)] = (env, ChunkExecutor(policy, **execution))
     return cache[(spec.id, slot)]
+
+
+def _use_policy_localizer(env: gym.Env, policy, env_id: str) -> None:
+    """Give a navigation env the policy's localizer in place of the ground truth."""
+    make = getattr(policy, "localizer", None)
+    if make is None:
+        raise ValueError(f"policy {policy.name!r} has no localizer (the vint policy has one)")
+    if not hasattr(env.unwrapped, "localizer"):
+        raise ValueError(f"{env_id} is not a navigation env: it has no localizer to replace")
+    env.unwrapped.localizer = make()
 
 
 # The final info of an episode whose policy stopped answering.

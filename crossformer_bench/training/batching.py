@@ -88,7 +88,8 @@ def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), ji
     """Random resized crop and colour jitter (brightness, contrast, saturation), in place.
 
     Images become floats in [0, 1]. Each sample draws one crop and one jitter, applied alike to
-    every timestep of a view and to its goal image, so motion and the goal stay consistent.
+    every timestep of a view, its goal image and its future frame (``future_<view>``, a distance
+    target), so motion and the goals stay consistent.
     """
     obs, task = batch["observation"], batch["task"]
     for key in spec.IMAGE_KEYS:
@@ -96,8 +97,8 @@ def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), ji
             continue
         x = obs[key].float() / 255.0  # (B, W, H, W, 3)
         b, w = x.shape[:2]
-        has_goal = key in task
-        frames = torch.cat([x, task[key].float()[:, None] / 255.0], 1) if has_goal else x
+        goals = [k for k in (key, f"future_{key}") if k in task]  # its goal, a distance target
+        frames = torch.cat([x, *(task[k].float()[:, None] / 255.0 for k in goals)], 1)
         n = frames.shape[1]
         s = torch.empty(b).uniform_(*scale, generator=generator).sqrt()
         ratio = torch.empty(b).uniform_(math.log(0.9), math.log(1.1), generator=generator).exp()
@@ -120,8 +121,8 @@ def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), ji
         imgs = (imgs - gray) * sat + gray
         imgs = imgs.clamp(0, 1).permute(0, 2, 3, 1).reshape(b, n, *x.shape[2:])
         obs[key] = imgs[:, :w]
-        if has_goal:
-            task[key] = imgs[:, w]
+        for i, k in enumerate(goals):
+            task[k] = imgs[:, w + i]
 
 
 def to_model_batch(

@@ -1,0 +1,108 @@
+"""The ViNT-like policy's typed config and its named sizes (``cpu``, ``tiny``).
+
+The nav head only: ``window`` frames of the navigation camera (ViNT's context of 5) and the
+goal image, each frame one token from a shared ResNet-style encoder, the goal one token from an
+encoder of the current frame and the goal stacked on its channels (ViNT's goal fusion), through
+a transformer; heads for the waypoint chunk and for the temporal distance to the goal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields
+from types import MappingProxyType
+from typing import Any
+
+from crossformer_bench.data.windows import FUTURE_HORIZON
+from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
+from crossformer_bench.policies.crossformer.configuration import EncoderConfig
+
+HEADS = ("nav",)
+DEFAULT_EXECUTION = MappingProxyType({"nav": {"mode": "receding", "execute": 1}})
+
+
+@dataclass(frozen=True)
+class ViNTConfig:
+    """The architecture. ``distance_weight`` weighs the distance loss (L1 on the distance over
+    ``max_distance``, the farthest the data's distance targets lie) against the action loss."""
+
+    name: str = "cpu"
+    image_size: int = 64
+    window: int = 5
+    token_dim: int = 128
+    layers: int = 4
+    attention_heads: int = 4
+    mlp_dim: int = 512
+    dropout: float = 0.0
+    distance_weight: float = 0.5
+    max_distance: int = FUTURE_HORIZON
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    heads: tuple[str, ...] = HEADS
+    execution: dict[str, dict[str, Any]] = field(
+        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
+    )
+
+    def __post_init__(self):
+        def bad(name, value, why):
+            raise ValueError(f"ViNTConfig.{name} = {value!r}: {why}")
+
+        for name in ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                bad(name, v, "must be a positive integer")
+        if self.token_dim % self.attention_heads:
+            bad("token_dim", self.token_dim, f"not divisible by {self.attention_heads} heads")
+        if self.image_size % self.encoder.stride:
+            bad(
+                "image_size", self.image_size, f"not a multiple of the stride {self.encoder.stride}"
+            )
+        if not 0.0 <= self.dropout < 1.0:
+            bad("dropout", self.dropout, "must be in [0, 1)")
+        if not self.distance_weight >= 0.0:
+            bad("distance_weight", self.distance_weight, "must be >= 0")
+        if not isinstance(self.max_distance, int) or self.max_distance < 1:
+            bad("max_distance", self.max_distance, "must be a positive integer")
+        if tuple(self.heads) != HEADS:
+            bad("heads", self.heads, f"the ViNT-like policy has the nav head only: {HEADS}")
+        check_execution("ViNTConfig", self.heads, self.execution)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["heads"] = list(self.heads)
+        d["encoder"]["widths"] = list(self.encoder.widths)
+        d["encoder"]["blocks"] = list(self.encoder.blocks)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> ViNTConfig:
+        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
+        check_fields(cls, "ViNT", d)
+        enc = d["encoder"]
+        names = {f.name for f in fields(EncoderConfig)}
+        if not isinstance(enc, dict) or set(enc) != names:
+            raise ValueError(f"ViNT config: encoder must have exactly {sorted(names)}")
+        encoder = EncoderConfig(
+            **{**enc, "widths": tuple(enc["widths"]), "blocks": tuple(enc["blocks"])}
+        )
+        return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
+
+
+CONFIGS = MappingProxyType(
+    {
+        "cpu": lambda: ViNTConfig(),
+        "tiny": lambda: ViNTConfig(
+            name="tiny",
+            image_size=16,
+            window=2,
+            token_dim=32,
+            layers=1,
+            attention_heads=2,
+            mlp_dim=64,
+            encoder=EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4),
+        ),
+    }
+)
+
+
+def get_config(name: str, **overrides: Any) -> ViNTConfig:
+    """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
+    return named_config(CONFIGS, "ViNT", name, **overrides)
