@@ -472,7 +472,7 @@ def train_cmd(
     policy: Annotated[
         str,
         typer.Option(
-            help="Trainable policy: crossformer, mlp, act or vint (`configs` lists them)."
+            help="Trainable policy: crossformer, mlp, act, vint or aligned (`configs` lists)."
         ),
     ] = "crossformer",
     config: Annotated[

@@ -19,6 +19,10 @@ from crossformer_bench.policies.act.configuration import CONFIGS as ACT_CONFIGS
 from crossformer_bench.policies.act.configuration import get_config as act_config
 from crossformer_bench.policies.act.modeling import ACTModel
 from crossformer_bench.policies.act.policy import ACTPolicy
+from crossformer_bench.policies.aligned.configuration import CONFIGS as ALIGNED_CONFIGS
+from crossformer_bench.policies.aligned.configuration import get_config as aligned_config
+from crossformer_bench.policies.aligned.modeling import AlignedModel
+from crossformer_bench.policies.aligned.policy import AlignedPolicy
 from crossformer_bench.policies.base import ChunkExecutor, Policy, PolicyUnavailable
 from crossformer_bench.policies.blind import MeanActionPolicy, ReplayPolicy
 from crossformer_bench.policies.crossformer.configuration import CONFIGS as CROSSFORMER_CONFIGS
@@ -52,6 +56,8 @@ POLICIES: dict[str, Callable[..., Policy]] = {
     "act": ACTPolicy,
     # A ViNT-like navigation policy: the best prior method on LoCoBot and the Tello.
     "vint": ViNTPolicy,
+    # After Yang et al. 2024: navigation and manipulation in one aligned action space.
+    "aligned": AlignedPolicy,
     # A policy served over a websocket (`crossformer-bench serve`, or an openpi-style server).
     "remote": RemotePolicy,
 }
@@ -74,6 +80,7 @@ LEARNED: dict[str, LearnedPolicy] = {
     "mlp": LearnedPolicy("mlp", tuple(MLP_CONFIGS), mlp_config, MLPModel),
     "act": LearnedPolicy("act", tuple(ACT_CONFIGS), act_config, ACTModel),
     "vint": LearnedPolicy("vint", tuple(VINT_CONFIGS), vint_config, ViNTModel),
+    "aligned": LearnedPolicy("aligned", tuple(ALIGNED_CONFIGS), aligned_config, AlignedModel),
 }
 
 

@@ -282,6 +282,9 @@ def test_mixture_names_and_errors():
     )
     with pytest.raises(ValueError, match="no dataset of head 'legs'"):
         get_mixture("head:legs")
+    both = get_mixture("head:single_arm,nav").weights
+    assert {DATASETS[n].head for n in both} == {"single_arm", "nav"}
+    assert sum(both.values()) == pytest.approx(1.0)
 
 
 # ----- training windows --------------------------------------------------------------------------

@@ -97,20 +97,22 @@ def uniform_mixture(datasets=None) -> Mixture:
 
 def get_mixture(name: str, datasets=None) -> Mixture:
     """``crossformer_paper``, ``uniform``, ``single:<dataset>`` (one dataset, the paper's
-    single-robot baseline), or ``head:<head>`` (the paper's weights over the datasets of one
-    action head: ``head:single_arm`` is the single-arm data an Octo-like policy trains on,
-    ``head:nav`` the GNM stand-ins of the navigation single-robot baseline)."""
+    single-robot baseline), or ``head:<head>[,<head>...]`` (the paper's weights over the datasets
+    of those action heads: ``head:single_arm`` is the single-arm data an Octo-like policy trains
+    on, ``head:nav`` the GNM stand-ins of the navigation single-robot baseline,
+    ``head:single_arm,nav`` the aligned-action policy's)."""
     datasets = DATASETS if datasets is None else datasets
     if name == "crossformer_paper":
         return paper_mixture(datasets)
     if name == "uniform":
         return uniform_mixture(datasets)
     if name.startswith("head:"):
-        head = name.removeprefix("head:")
-        names = [n for n, ds in datasets.items() if ds.head == head]
-        if not names:
-            heads = sorted({ds.head for ds in datasets.values()})
-            raise ValueError(f"mixture {name!r}: no dataset of head {head!r}; heads: {heads}")
+        wanted = name.removeprefix("head:").split(",")
+        heads = sorted({ds.head for ds in datasets.values()})
+        for head in wanted:
+            if head not in heads:
+                raise ValueError(f"mixture {name!r}: no dataset of head {head!r}; heads: {heads}")
+        names = [n for n, ds in datasets.items() if ds.head in wanted]
         restricted = paper_mixture(datasets).restricted(names)
         return Mixture(name, restricted.weights)
     if name.startswith("single:"):

@@ -1,0 +1,69 @@
+"""The aligned-action policy: one view slot, one head for navigation and manipulation, and the
+path from training to episodes on both."""
+
+from __future__ import annotations
+
+import torch
+
+from crossformer_bench.data.generate import GenerateConfig, generate
+from crossformer_bench.evaluation import RunConfig, evaluate
+from crossformer_bench.policies.aligned.configuration import get_config
+from crossformer_bench.policies.aligned.modeling import AlignedModel, merge_views
+from crossformer_bench.policies.crossformer.modeling import example_batch
+from crossformer_bench.spec import ENVS
+from crossformer_bench.training import TrainConfig, train
+
+CARROT, CORNERING = "CrossFormer/WidowX-CarrotOnPlate-v0", "CrossFormer/LoCoBot-Cornering-v0"
+
+
+def _model():
+    torch.manual_seed(0)
+    return AlignedModel(get_config("tiny")).eval()
+
+
+def test_navigation_reads_through_the_manipulation_slot_and_head():
+    model = _model()
+    nav = example_batch(model.config, "LoCoBot", batch_size=2)
+    merged = merge_views(nav)
+    assert "image_nav" not in merged["observation"]
+    assert torch.equal(merged["observation"]["image_primary"], nav["observation"]["image_nav"])
+    assert torch.equal(merged["task"]["image_primary"], nav["task"]["image_nav"])
+    out = model.predict(nav)
+    assert set(out) == {"nav"} and out["nav"].shape[-2:] == (4, 2)
+    both = model.predict(nav, heads=["single_arm", "nav"])
+    torch.testing.assert_close(both["nav"], both["single_arm"][..., :2])  # one head, sliced
+    # The same image in the manipulation slot gives the same chunk: one view slot for both.
+    arm = example_batch(model.config, "WidowX", batch_size=2)
+    for part in ("observation", "task"):
+        arm[part]["image_primary"] = nav[part]["image_nav"]
+    arm["task"]["pad_mask_dict"] = nav["task"]["pad_mask_dict"] | {
+        "image_primary": nav["task"]["pad_mask_dict"]["image_nav"]
+    }
+    arm["task"]["language_embedding"] = nav["task"]["language_embedding"]
+    torch.testing.assert_close(model.predict(arm)["single_arm"][..., :2], out["nav"])
+
+
+def test_trains_on_both_heads_and_runs_episodes_of_each(tmp_path):
+    data = tmp_path / "data"
+    generate(GenerateConfig("widowx_sim", 2, image_size=16), data / "widowx_sim")
+    generate(GenerateConfig("locobot_sim", 2, image_size=16), data / "locobot_sim")
+    cfg = TrainConfig(
+        out=str(tmp_path / "run"),
+        data=str(data),
+        policy="aligned",
+        config="tiny",
+        mixture="head:single_arm,nav",
+        steps=4,
+        batch_size=2,
+        warmup=1,
+        val_every=4,
+        val_batches=1,
+        log_every=2,
+        workers=0,
+    )
+    train(cfg)
+    run = RunConfig("aligned", "paper", trials=1, checkpoint=str(tmp_path / "run" / "best"))
+    run = RunConfig(**{**run.__dict__, "image_size": 16})
+    records = evaluate([ENVS[CARROT], ENVS[CORNERING]], run, tmp_path / "eval")
+    assert [r["env_id"] for r in records] == [CARROT, CORNERING]
+    assert all(r["steps"] > 0 for r in records)
