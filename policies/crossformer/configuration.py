@@ -7,7 +7,7 @@ Configs are frozen and validated in ``__post_init__`` with messages that name th
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field, fields, replace
 from types import MappingProxyType
 from typing import Any
 
@@ -228,7 +228,14 @@ def _tiny() -> CrossFormerConfig:
     )
 
 
-CONFIGS = MappingProxyType({"paper": _paper, "cpu": _cpu, "tiny": _tiny})
+def _small() -> CrossFormerConfig:
+    """The single-robot baseline's size: the ``cpu`` config at half the depth and MLP width, as
+    the paper shrinks its architecture for the smaller target datasets (5M to 95M against 130M)
+    so it does not overfit them."""
+    return replace(_cpu(), name="small", layers=2, mlp_dim=256)
+
+
+CONFIGS = MappingProxyType({"paper": _paper, "cpu": _cpu, "small": _small, "tiny": _tiny})
 
 
 def get_config(name: str, **overrides: Any) -> CrossFormerConfig:
