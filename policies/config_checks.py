@@ -11,6 +11,19 @@ from typing import Any
 from crossformer_bench import spec
 
 
+def check_sizes(config: Any, names: tuple[str, ...]) -> None:
+    """The fields ``names`` of ``config`` are positive integers, and its ``dropout`` (if it has
+    one) lies in [0, 1); the error names the config class and the field."""
+    owner = type(config).__name__
+    for name in names:
+        v = getattr(config, name)
+        if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+            raise ValueError(f"{owner}.{name} = {v!r}: must be a positive integer")
+    dropout = getattr(config, "dropout", 0.0)
+    if not 0.0 <= dropout < 1.0:
+        raise ValueError(f"{owner}.dropout = {dropout!r}: must be in [0, 1)")
+
+
 def check_execution(owner: str, heads: tuple[str, ...], execution: dict[str, Any]) -> None:
     """Each head of ``heads`` has ``{"mode": "receding"|"ensemble", "execute": None|1..chunk}``
     (the ``ChunkExecutor`` arguments)."""

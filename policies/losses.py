@@ -13,6 +13,18 @@ from crossformer_bench import spec
 from crossformer_bench.data.windows import HEAD_NAMES
 
 
+def batch_heads(batch: dict, model_heads: tuple[str, ...], asked: list[str] | None) -> list[str]:
+    """The heads to predict: ``asked``, or the model's heads present in the batch's
+    ``head_mask``; a head the model lacks is an error naming its heads."""
+    if asked is None:
+        present = batch["head_mask"].any(0)
+        return [h for h in model_heads if present[HEAD_NAMES.index(h)]]
+    unknown = [h for h in asked if h not in model_heads]
+    if unknown:
+        raise ValueError(f"the model has the heads {tuple(model_heads)} only, asked for {unknown}")
+    return list(asked)
+
+
 def masked_l1(preds: dict[str, torch.Tensor], batch: dict) -> tuple[torch.Tensor, dict]:
     """The loss and its metrics (``l1/<head>``, ``mse/<head>`` normalised, ``loss``)."""
     action, pad = batch["action"].float(), batch["action_pad_mask"].bool()

@@ -7,6 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from helpers import train_tiny
 
 from crossformer_bench.data.generate import GenerateConfig, generate
 from crossformer_bench.evaluation import RunConfig, evaluate
@@ -15,7 +16,6 @@ from crossformer_bench.policies.act.configuration import ACTConfig, get_config
 from crossformer_bench.policies.act.modeling import ACTModel, kl_to_standard_normal
 from crossformer_bench.policies.crossformer.modeling import example_batch
 from crossformer_bench.spec import ENVS
-from crossformer_bench.training import TrainConfig, train
 
 UNCAP = "CrossFormer/ALOHA-Uncap-v0"
 
@@ -30,7 +30,7 @@ def test_predicts_a_100_step_bimanual_chunk_and_refuses_other_heads():
     batch = example_batch(model.config, "ALOHA", batch_size=3)
     out = model.predict(batch)
     assert set(out) == {"bimanual"} and out["bimanual"].shape == (3, 1, 100, 14)
-    with pytest.raises(ValueError, match="bimanual head only"):
+    with pytest.raises(ValueError, match=r"heads \('bimanual',\) only, asked for \['nav'\]"):
         model.predict(batch, heads=["nav"])
     with pytest.raises(ValueError, match="bimanual head only"):
         ACTConfig(heads=("bimanual", "nav"))
@@ -105,22 +105,7 @@ def test_a_tiny_act_fits_a_tiny_batch():
 def test_train_then_evaluate_an_aloha_episode(tmp_path):
     data = tmp_path / "data"
     generate(GenerateConfig("aloha_sim", 3, image_size=16), data / "aloha_sim")
-    cfg = TrainConfig(
-        out=str(tmp_path / "run"),
-        data=str(data),
-        policy="act",
-        config="tiny",
-        mixture="single:aloha_sim",
-        steps=4,
-        batch_size=2,
-        warmup=1,
-        val_every=4,
-        val_batches=1,
-        log_every=2,
-        workers=0,
-    )
-    train(cfg)
-    ckpt = tmp_path / "run" / "best"
+    ckpt = train_tiny(tmp_path / "run", data, "act", "single:aloha_sim")
     env = gym.make(UNCAP, image_size=16)
     policy = make_policy("act", env, checkpoint=str(ckpt))
     assert policy.chunk_execution() == {"mode": "ensemble", "execute": None}

@@ -4,6 +4,7 @@ path from training to episodes on both."""
 from __future__ import annotations
 
 import torch
+from helpers import train_tiny
 
 from crossformer_bench.data.generate import GenerateConfig, generate
 from crossformer_bench.evaluation import RunConfig, evaluate
@@ -11,7 +12,6 @@ from crossformer_bench.policies.aligned.configuration import get_config
 from crossformer_bench.policies.aligned.modeling import AlignedModel, merge_views
 from crossformer_bench.policies.crossformer.modeling import example_batch
 from crossformer_bench.spec import ENVS
-from crossformer_bench.training import TrainConfig, train
 
 CARROT, CORNERING = "CrossFormer/WidowX-CarrotOnPlate-v0", "CrossFormer/LoCoBot-Cornering-v0"
 
@@ -47,23 +47,8 @@ def test_trains_on_both_heads_and_runs_episodes_of_each(tmp_path):
     data = tmp_path / "data"
     generate(GenerateConfig("widowx_sim", 2, image_size=16), data / "widowx_sim")
     generate(GenerateConfig("locobot_sim", 2, image_size=16), data / "locobot_sim")
-    cfg = TrainConfig(
-        out=str(tmp_path / "run"),
-        data=str(data),
-        policy="aligned",
-        config="tiny",
-        mixture="head:single_arm,nav",
-        steps=4,
-        batch_size=2,
-        warmup=1,
-        val_every=4,
-        val_batches=1,
-        log_every=2,
-        workers=0,
-    )
-    train(cfg)
-    run = RunConfig("aligned", "paper", trials=1, checkpoint=str(tmp_path / "run" / "best"))
-    run = RunConfig(**{**run.__dict__, "image_size": 16})
+    ckpt = train_tiny(tmp_path / "run", data, "aligned", "head:single_arm,nav")
+    run = RunConfig("aligned", "paper", trials=1, checkpoint=str(ckpt), image_size=16)
     records = evaluate([ENVS[CARROT], ENVS[CORNERING]], run, tmp_path / "eval")
     assert [r["env_id"] for r in records] == [CARROT, CORNERING]
     assert all(r["steps"] > 0 for r in records)

@@ -7,6 +7,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from helpers import train_tiny
 
 from crossformer_bench.data.generate import GenerateConfig, generate
 from crossformer_bench.data.mixture import get_mixture
@@ -19,7 +20,6 @@ from crossformer_bench.policies.vint.configuration import ViNTConfig, get_config
 from crossformer_bench.policies.vint.modeling import FUTURE, ViNTModel
 from crossformer_bench.policies.vint.policy import ViNTLocalizer
 from crossformer_bench.spec import ENVS
-from crossformer_bench.training import TrainConfig, train
 
 CORNERING = "CrossFormer/LoCoBot-Cornering-v0"
 
@@ -43,7 +43,7 @@ def test_shapes_and_the_nav_head_only():
     assert loss.ndim == 0 and "distance/nav" in metrics and "l1/nav" in metrics
     with pytest.raises(ValueError, match="nav head only"):
         ViNTConfig(heads=("nav", "single_arm"))
-    with pytest.raises(ValueError, match="nav head only"):
+    with pytest.raises(ValueError, match=r"heads \('nav',\) only"):
         model.predict(batch, heads=["bimanual"])
 
 
@@ -143,22 +143,8 @@ def test_the_distance_head_ranks_a_nearer_goal_closer_on_hand_built_data():
 
 
 def test_train_then_evaluate_with_the_policy_as_localizer(nav_data, tmp_path):
-    cfg = TrainConfig(
-        out=str(tmp_path / "run"),
-        data=str(nav_data),
-        policy="vint",
-        config="tiny",
-        mixture="head:nav",
-        steps=4,
-        batch_size=2,
-        warmup=1,
-        val_every=4,
-        val_batches=1,
-        log_every=2,
-        workers=0,
-    )
-    train(cfg)  # head:nav over the nav datasets present (the others renormalised away)
-    ckpt = str(tmp_path / "run" / "best")
+    # head:nav over the nav datasets present (the others renormalised away)
+    ckpt = str(train_tiny(tmp_path / "run", nav_data, "vint", "head:nav"))
     env = gym.make(CORNERING, image_size=16)
     policy = make_policy("vint", env, checkpoint=ckpt)
     assert isinstance(policy.localizer(), ViNTLocalizer)

@@ -7,11 +7,16 @@ ensembled at evaluation, as the ACT paper runs it.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
+from crossformer_bench.policies.config_checks import (
+    check_execution,
+    check_fields,
+    check_sizes,
+    named_config,
+)
 from crossformer_bench.policies.crossformer.configuration import EncoderConfig
 
 HEADS = ("bimanual",)
@@ -48,20 +53,20 @@ class ACTConfig:
         def bad(name, value, why):
             raise ValueError(f"ACTConfig.{name} = {value!r}: {why}")
 
-        for name in (
-            "image_size",
-            "window",
-            "hidden",
-            "attention_heads",
-            "mlp_dim",
-            "encoder_layers",
-            "decoder_layers",
-            "cvae_layers",
-            "latent_dim",
-        ):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                bad(name, v, "must be a positive integer")
+        check_sizes(
+            self,
+            (
+                "image_size",
+                "window",
+                "hidden",
+                "attention_heads",
+                "mlp_dim",
+                "encoder_layers",
+                "decoder_layers",
+                "cvae_layers",
+                "latent_dim",
+            ),
+        )
         if self.window != 1:
             bad("window", self.window, "ACT reads the current frame only: 1")
         if self.hidden % self.attention_heads:
@@ -70,8 +75,6 @@ class ACTConfig:
             bad(
                 "image_size", self.image_size, f"not a multiple of the stride {self.encoder.stride}"
             )
-        if not 0.0 <= self.dropout < 1.0:
-            bad("dropout", self.dropout, "must be in [0, 1)")
         if not self.kl_weight >= 0.0:
             bad("kl_weight", self.kl_weight, "must be >= 0")
         if tuple(self.heads) != HEADS:
@@ -83,23 +86,13 @@ class ACTConfig:
         return (self.image_size // self.encoder.stride) ** 2
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["heads"] = list(self.heads)
-        d["encoder"]["widths"] = list(self.encoder.widths)
-        d["encoder"]["blocks"] = list(self.encoder.blocks)
-        return d
+        return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> ACTConfig:
         """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
         check_fields(cls, "ACT", d)
-        enc = d["encoder"]
-        names = {f.name for f in fields(EncoderConfig)}
-        if not isinstance(enc, dict) or set(enc) != names:
-            raise ValueError(f"ACT config: encoder must have exactly {sorted(names)}")
-        encoder = EncoderConfig(
-            **{**enc, "widths": tuple(enc["widths"]), "blocks": tuple(enc["blocks"])}
-        )
+        encoder = EncoderConfig.from_dict(d["encoder"], "ACT")
         return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
 
 

@@ -16,7 +16,7 @@ from torch import nn
 from crossformer_bench import spec
 from crossformer_bench.policies.act.configuration import ACTConfig
 from crossformer_bench.policies.crossformer.tokenizers import ImageTokenizer
-from crossformer_bench.policies.losses import HEAD_NAMES, masked_l1
+from crossformer_bench.policies.losses import batch_heads, masked_l1
 
 HEAD = "bimanual"
 CAMERAS = spec.EMBODIMENTS["ALOHA"].cameras
@@ -106,13 +106,7 @@ class ACTModel(nn.Module):
         return self.action_head(self.norm(out))
 
     def _heads(self, batch: dict, heads: list[str] | None) -> list[str]:
-        if heads is None:
-            present = batch["head_mask"].any(0)
-            heads = [h for h in self.config.heads if present[HEAD_NAMES.index(h)]]
-        unknown = [h for h in heads if h != HEAD]
-        if unknown:
-            raise ValueError(f"ACT has the {HEAD} head only, asked for {unknown}")
-        return heads
+        return batch_heads(batch, self.config.heads, heads)
 
     def predict(
         self, batch: dict, heads: list[str] | None = None, all_groups: bool = False

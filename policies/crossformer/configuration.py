@@ -12,7 +12,12 @@ from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
-from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
+from crossformer_bench.policies.config_checks import (
+    check_execution,
+    check_fields,
+    check_sizes,
+    named_config,
+)
 
 
 # The observation views and the image encoder each one goes through (the paper's four encoders:
@@ -99,6 +104,17 @@ class EncoderConfig:
     def out_channels(self) -> int:
         return self.widths[-1] * (4 if self.bottleneck else 1)
 
+    def to_dict(self) -> dict[str, Any]:
+        return {**asdict(self), "widths": list(self.widths), "blocks": list(self.blocks)}
+
+    @classmethod
+    def from_dict(cls, d: Any, owner: str) -> EncoderConfig:
+        """Rebuild an encoder config (``owner`` names the model config holding it)."""
+        names = {f.name for f in fields(cls)}
+        if not isinstance(d, dict) or set(d) != names:
+            raise ValueError(f"{owner} config: encoder must have exactly {sorted(names)}")
+        return cls(**{**d, "widths": tuple(d["widths"]), "blocks": tuple(d["blocks"])})
+
 
 @dataclass(frozen=True)
 class CrossFormerConfig:
@@ -132,10 +148,8 @@ class CrossFormerConfig:
         def bad(name, value, why):
             raise ValueError(f"CrossFormerConfig.{name} = {value!r}: {why}")
 
-        for name in ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                bad(name, v, "must be a positive integer")
+        sizes = ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim")
+        check_sizes(self, sizes)
         if self.token_dim % self.attention_heads:
             bad("token_dim", self.token_dim, f"not divisible by {self.attention_heads} heads")
         if self.image_size % self.encoder.stride:
@@ -146,8 +160,6 @@ class CrossFormerConfig:
             )
         if not isinstance(self.proprio_hidden, int) or self.proprio_hidden < 0:
             bad("proprio_hidden", self.proprio_hidden, "must be an integer >= 0")
-        if not 0.0 <= self.dropout < 1.0:
-            bad("dropout", self.dropout, "must be in [0, 1)")
         unknown = [h for h in self.heads if h not in spec.HEADS]
         if unknown or not self.heads:
             bad("heads", self.heads, f"must be a non-empty subset of {tuple(spec.HEADS)}")
@@ -165,23 +177,13 @@ class CrossFormerConfig:
         return (self.image_size // self.encoder.stride) ** 2
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["heads"] = list(self.heads)
-        d["encoder"]["widths"] = list(self.encoder.widths)
-        d["encoder"]["blocks"] = list(self.encoder.blocks)
-        return d
+        return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> CrossFormerConfig:
         """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
         check_fields(cls, "CrossFormer", d)
-        enc = d["encoder"]
-        enc_names = {f.name for f in fields(EncoderConfig)}
-        if not isinstance(enc, dict) or set(enc) != enc_names:
-            raise ValueError(f"CrossFormer config: encoder must have exactly {sorted(enc_names)}")
-        encoder = EncoderConfig(
-            **{**enc, "widths": tuple(enc["widths"]), "blocks": tuple(enc["blocks"])}
-        )
+        encoder = EncoderConfig.from_dict(d["encoder"], "CrossFormer")
         return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
 
 

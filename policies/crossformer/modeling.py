@@ -56,7 +56,7 @@ class Block(nn.Module):
         return x + self.drop(self.mlp(self.norm2(x)))
 
 
-def _images(x: torch.Tensor) -> torch.Tensor:
+def image_floats(x: torch.Tensor) -> torch.Tensor:
     """(..., H, W, 3) uint8 or [0, 1] floats -> (..., 3, H, W) floats in [0, 1]."""
     x = x.float() / 255.0 if x.dtype == torch.uint8 else x.float()
     return x.movedim(-1, -3)
@@ -132,11 +132,10 @@ class CrossFormerModel(nn.Module):
             mask = obs["pad_mask_dict"][key].bool() & step_mask
             if key in VIEWS:
                 view = VIEWS[key]
-                images = _images(obs[key])  # (B, W, 3, H, W)
+                images = image_floats(obs[key])  # (B, W, 3, H, W)
                 if view.goal:
-                    goal = (
-                        _images(task[key]) * task["pad_mask_dict"][key].float()[:, None, None, None]
-                    )
+                    present = task["pad_mask_dict"][key].float()[:, None, None, None]
+                    goal = image_floats(task[key]) * present
                     images = torch.cat([images, goal[:, None].expand_as(images)], dim=2)
                 cond = lang.repeat_interleave(w, dim=0) if view.film else None
                 tokens = self.image_encoders[view.encoder](images.flatten(0, 1), cond)

@@ -12,7 +12,12 @@ from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
-from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
+from crossformer_bench.policies.config_checks import (
+    check_execution,
+    check_fields,
+    check_sizes,
+    named_config,
+)
 
 
 def proprio_key(head: str) -> str:
@@ -55,12 +60,7 @@ class MLPConfig:
         def bad(name, value, why):
             raise ValueError(f"MLPConfig.{name} = {value!r}: {why}")
 
-        for name in ("image_size", "window", "width", "layers"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                bad(name, v, "must be a positive integer")
-        if not 0.0 <= self.dropout < 1.0:
-            bad("dropout", self.dropout, "must be in [0, 1)")
+        check_sizes(self, ("image_size", "window", "width", "layers"))
         if not self.heads or any(h not in PROPRIO_HEADS for h in self.heads):
             bad("heads", self.heads, f"must be a non-empty subset of {PROPRIO_HEADS}")
         check_execution("MLPConfig", self.heads, self.execution)

@@ -8,12 +8,17 @@ a transformer; heads for the waypoint chunk and for the temporal distance to the
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench.data.windows import FUTURE_HORIZON
-from crossformer_bench.policies.config_checks import check_execution, check_fields, named_config
+from crossformer_bench.policies.config_checks import (
+    check_execution,
+    check_fields,
+    check_sizes,
+    named_config,
+)
 from crossformer_bench.policies.crossformer.configuration import EncoderConfig
 
 HEADS = ("nav",)
@@ -45,18 +50,14 @@ class ViNTConfig:
         def bad(name, value, why):
             raise ValueError(f"ViNTConfig.{name} = {value!r}: {why}")
 
-        for name in ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                bad(name, v, "must be a positive integer")
+        sizes = ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim")
+        check_sizes(self, sizes)
         if self.token_dim % self.attention_heads:
             bad("token_dim", self.token_dim, f"not divisible by {self.attention_heads} heads")
         if self.image_size % self.encoder.stride:
             bad(
                 "image_size", self.image_size, f"not a multiple of the stride {self.encoder.stride}"
             )
-        if not 0.0 <= self.dropout < 1.0:
-            bad("dropout", self.dropout, "must be in [0, 1)")
         if not self.distance_weight >= 0.0:
             bad("distance_weight", self.distance_weight, "must be >= 0")
         if not isinstance(self.max_distance, int) or self.max_distance < 1:
@@ -66,23 +67,13 @@ class ViNTConfig:
         check_execution("ViNTConfig", self.heads, self.execution)
 
     def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["heads"] = list(self.heads)
-        d["encoder"]["widths"] = list(self.encoder.widths)
-        d["encoder"]["blocks"] = list(self.encoder.blocks)
-        return d
+        return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> ViNTConfig:
         """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
         check_fields(cls, "ViNT", d)
-        enc = d["encoder"]
-        names = {f.name for f in fields(EncoderConfig)}
-        if not isinstance(enc, dict) or set(enc) != names:
-            raise ValueError(f"ViNT config: encoder must have exactly {sorted(names)}")
-        encoder = EncoderConfig(
-            **{**enc, "widths": tuple(enc["widths"]), "blocks": tuple(enc["blocks"])}
-        )
+        encoder = EncoderConfig.from_dict(d["encoder"], "ViNT")
         return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
 
 

@@ -15,19 +15,14 @@ import torch
 from torch import nn
 
 from crossformer_bench import spec
+from crossformer_bench.policies.crossformer.modeling import image_floats
 from crossformer_bench.policies.crossformer.tokenizers import ImageTokenizer
-from crossformer_bench.policies.losses import HEAD_NAMES, masked_l1
+from crossformer_bench.policies.losses import HEAD_NAMES, batch_heads, masked_l1
 from crossformer_bench.policies.vint.configuration import ViNTConfig
 
 HEAD = "nav"
 VIEW = spec.IMAGE_NAV
 FUTURE = f"future_{VIEW}"
-
-
-def _floats(x: torch.Tensor) -> torch.Tensor:
-    """(..., H, W, 3) uint8 or [0, 1] floats -> (..., 3, H, W) floats in [0, 1]."""
-    x = x.float() / 255.0 if x.dtype == torch.uint8 else x.float()
-    return x.movedim(-1, -3)
 
 
 class ViNTModel(nn.Module):
@@ -56,7 +51,7 @@ class ViNTModel(nn.Module):
         """The context frames' tokens (B, W, d), their padding (B, W: True = padded) and the last
         frame (B, 3, H, W)."""
         obs = batch["observation"]
-        frames = _floats(obs[VIEW])  # (B, W, 3, H, W)
+        frames = image_floats(obs[VIEW])  # (B, W, 3, H, W)
         b, w = frames.shape[:2]
         tokens = self.obs_encoder(frames.flatten(0, 1)).mean(1).view(b, w, -1)
         padded = ~(obs["timestep_pad_mask"].bool() & obs["pad_mask_dict"][VIEW].bool())
@@ -75,13 +70,7 @@ class ViNTModel(nn.Module):
         return self.norm((out * keep).sum(1) / keep.sum(1))
 
     def _heads(self, batch: dict, heads: list[str] | None) -> list[str]:
-        if heads is None:
-            present = batch["head_mask"].any(0)
-            heads = [h for h in self.config.heads if present[HEAD_NAMES.index(h)]]
-        unknown = [h for h in heads if h != HEAD]
-        if unknown:
-            raise ValueError(f"the ViNT-like policy has the {HEAD} head only, asked for {unknown}")
-        return heads
+        return batch_heads(batch, self.config.heads, heads)
 
     def predict(
         self, batch: dict, heads: list[str] | None = None, all_groups: bool = False
@@ -89,12 +78,12 @@ class ViNTModel(nn.Module):
         """Normalised waypoint chunks (B, 1, chunk, 2) toward ``task["image_nav"]``."""
         if not self._heads(batch, heads):
             return {}
-        out = self._readout(self.context(batch), _floats(batch["task"][VIEW]))
+        out = self._readout(self.context(batch), image_floats(batch["task"][VIEW]))
         return {HEAD: self.action_head(out).view(-1, 1, self.chunk, self.action_dim)}
 
     def distance(self, batch: dict, goals: torch.Tensor) -> torch.Tensor:
         """Predicted steps (B,) from the context's last frame to the goal images (B, H, W, 3)."""
-        out = self._readout(self.context(batch), _floats(goals))
+        out = self._readout(self.context(batch), image_floats(goals))
         return self.distance_head(out)[:, 0] * self.config.max_distance
 
     def forward(self, batch: dict, all_groups: bool = False) -> tuple[torch.Tensor, dict]:
@@ -104,7 +93,7 @@ class ViNTModel(nn.Module):
         task = batch["task"]
         preds = {}
         if self._heads(batch, None):
-            out = self._readout(ctx, _floats(task[VIEW]))
+            out = self._readout(ctx, image_floats(task[VIEW]))
             preds[HEAD] = self.action_head(out).view(-1, 1, self.chunk, self.action_dim)
         loss, metrics = masked_l1(preds, batch)
         rows = (
@@ -113,7 +102,7 @@ class ViNTModel(nn.Module):
         )
         if rows.any():
             h = self.config.max_distance
-            pred = self.distance_head(self._readout(ctx, _floats(task[FUTURE])))[:, 0]
+            pred = self.distance_head(self._readout(ctx, image_floats(task[FUTURE])))[:, 0]
             err = (pred - task["future_steps"].float() / h).abs()[rows]
             loss = loss + self.config.distance_weight * err.mean() * rows.float().mean()
             metrics["distance/nav"] = float(err.mean().detach()) * h

@@ -1,0 +1,28 @@
+"""Helpers several test modules share."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from crossformer_bench.training import TrainConfig, train
+
+
+def train_tiny(out: Path, data: Path, policy: str, mixture: str, steps: int = 4) -> Path:
+    """Train ``policy``'s ``tiny`` config for a few steps (batch 2, in process) and return the
+    ``best`` checkpoint folder."""
+    cfg = TrainConfig(
+        out=str(out),
+        data=str(data),
+        policy=policy,
+        config="tiny",
+        mixture=mixture,
+        steps=steps,
+        batch_size=2,
+        warmup=1,
+        val_every=steps,
+        val_batches=1,
+        log_every=2,
+        workers=0,
+    )
+    train(cfg)
+    return out / "best"
