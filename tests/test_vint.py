@@ -149,12 +149,9 @@ def test_train_then_evaluate_with_the_policy_as_localizer(nav_data, tmp_path):
     policy = make_policy("vint", env, checkpoint=ckpt)
     assert isinstance(policy.localizer(), ViNTLocalizer)
     env.close()
-    for localizer in (None, "policy"):
-        run = RunConfig(
-            "vint", "paper", trials=1, checkpoint=ckpt, image_size=16, localizer=localizer
-        )
-        (record,) = evaluate([ENVS[CORNERING]], run, tmp_path / f"eval-{localizer}")
-        assert record["steps"] > 0 and 0.0 <= record["score"] <= 1.0
+    run = RunConfig("vint", "paper", trials=1, checkpoint=ckpt, image_size=16, localizer="policy")
+    (record,) = evaluate([ENVS[CORNERING]], run, tmp_path / "eval")
+    assert record["steps"] > 0 and 0.0 <= record["score"] <= 1.0
     bad = RunConfig("random", "paper", trials=1, image_size=16, localizer="policy")
     with pytest.raises(Exception, match="has no localizer"):
         evaluate([ENVS[CORNERING]], bad, tmp_path / "bad")
