@@ -3,8 +3,10 @@
 Usage: ``python bench/train_speed.py data/crossformer_paper [--config cpu] [--steps 20]``.
 Runs whole training steps (loading, augmentation, forward, backward, AdamW) in both layouts of
 ``crossformer_bench.training.batching`` on the same data, one after the other in this run, and
-prints samples/s for each and their ratio. The padded layout gives every sample every token group
-(the paper pads to all of them, masked); per-head batches build only the drawn head's groups.
+prints samples/s for each and their ratio; ``--workers 0 1`` also compares building the batches
+in the training process against a loader worker. The padded layout gives every sample every
+token group (the paper pads to all of them, masked); per-head batches build only the drawn
+head's groups.
 """
 
 from __future__ import annotations
@@ -18,25 +20,30 @@ from torch.utils.data import DataLoader
 
 from crossformer_bench.data.format import dataset_roots
 from crossformer_bench.data.mixture import get_mixture
-from crossformer_bench.data.windows import TrainingWindows, collate_windows
+from crossformer_bench.data.windows import TrainingWindows
 from crossformer_bench.policies import get_learned
 from crossformer_bench.policies.language import LanguageEncoder
-from crossformer_bench.training.batching import LAYOUTS, MixtureBatchSampler, to_model_batch
+from crossformer_bench.training.batching import (
+    LAYOUTS,
+    MixtureBatchSampler,
+    TrainingBatches,
+    to_model_batch,
+)
 from crossformer_bench.training.trainer import _instructions
 
 
-def measure(windows, language, config, layout, steps, batch, warmup=3) -> float:
+def measure(windows, language, config, layout, steps, batch, workers, warmup=3) -> float:
     torch.manual_seed(0)
     model = get_learned("crossformer").build_model(config)
     opt = torch.optim.AdamW(model.parameters(), lr=3e-4)
     sampler = MixtureBatchSampler(windows, batch, layout, seed=0, start=0, stop=warmup + steps)
-    loader = DataLoader(windows, batch_sampler=sampler, collate_fn=collate_windows)
-    gen = torch.Generator().manual_seed(0)
+    batches = TrainingBatches(windows, sampler, augment_seed=0)
+    loader = DataLoader(batches, batch_size=None, num_workers=workers)
     start = None
     for i, raw in enumerate(loader):
         if i == warmup:
             start = time.perf_counter()
-        b = to_model_batch(raw, language, torch.device("cpu"), gen)
+        b = to_model_batch(raw, language, torch.device("cpu"))
         loss, _ = model(b, all_groups=layout == "padded")
         opt.zero_grad()
         loss.backward()
@@ -51,6 +58,14 @@ def main() -> None:
     parser.add_argument("--config", default="cpu")
     parser.add_argument("--steps", type=int, default=20)
     parser.add_argument("--batch", type=int, default=32)
+    parser.add_argument(
+        "--workers",
+        type=int,
+        nargs="+",
+        default=[1],
+        help="loader workers, as `train --workers` (0: loading and augmentation in the training "
+        "process); several values are measured one after the other",
+    )
     args = parser.parse_args()
     roots = dataset_roots(args.root)
     mixture = get_mixture(args.mixture).restricted(roots)
@@ -60,10 +75,18 @@ def main() -> None:
     language.embed(_instructions(roots))
     print(f"config {args.config}, {len(roots)} datasets, batch {args.batch}, {args.steps} steps")
     rates = {}
-    for layout in LAYOUTS:
-        rates[layout] = measure(windows, language, config, layout, args.steps, args.batch)
-        print(f"  {layout:9s} {rates[layout]:7.1f} samples/s")
-    print(f"per_head / padded: {rates['per_head'] / rates['padded']:.2f}x")
+    for workers in args.workers:
+        for layout in LAYOUTS:
+            r = measure(windows, language, config, layout, args.steps, args.batch, workers)
+            rates[layout, workers] = r
+            print(f"  {layout:9s} workers {workers}: {r:7.1f} samples/s")
+        ratio = rates["per_head", workers] / rates["padded", workers]
+        print(f"per_head / padded, workers {workers}: {ratio:.2f}x")
+    if len(args.workers) > 1:
+        w0, w1 = args.workers[0], args.workers[-1]
+        for layout in LAYOUTS:
+            ratio = rates[layout, w1] / rates[layout, w0]
+            print(f"{layout}: workers {w1} / workers {w0}: {ratio:.2f}x")
 
 
 if __name__ == "__main__":

@@ -19,7 +19,11 @@ from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
 from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.spec import ENVS
 from crossformer_bench.training import TrainConfig, train
-from crossformer_bench.training.batching import MixtureBatchSampler, augment_images
+from crossformer_bench.training.batching import (
+    MixtureBatchSampler,
+    TrainingBatches,
+    augment_images,
+)
 from crossformer_bench.training.trainer import lr_lambda
 
 CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
@@ -112,6 +116,28 @@ def test_batches_depend_on_seed_and_step_only_and_per_head_batches_hold_one_head
         {w.head_of(i) for i in batch} for batch in MixtureBatchSampler(w, 16, "padded", 3, 0, 20)
     ]
     assert any(len(h) == 2 for h in padded)
+
+
+def test_augmented_batches_are_the_same_from_any_start_and_any_number_of_workers(data):
+    roots = {n: data / n for n in ("widowx_sim", "go1_sim")}
+    w = TrainingWindows(roots, Mixture("t", {"widowx_sim": 0.5, "go1_sim": 0.5}), window=2)
+
+    def images(start, workers, seed=5):
+        batches = TrainingBatches(w, MixtureBatchSampler(w, 4, "per_head", 3, start, 8), seed)
+        loader = torch.utils.data.DataLoader(batches, batch_size=None, num_workers=workers)
+        return [b["observation"].get("image_primary") for b in loader]
+
+    whole, resumed, in_workers = images(0, 0), images(5, 0), images(0, 2)
+    arm = [i for i, x in enumerate(whole) if x is not None and x.any()]  # WidowX batches
+    assert arm and whole[arm[0]].dtype == torch.float32  # augmented: floats in [0, 1]
+    for i in arm:
+        assert torch.equal(whole[i], in_workers[i])
+        if i >= 5:
+            assert torch.equal(whole[i], resumed[i - 5])
+    other = images(0, 0, seed=6)
+    assert not any(torch.equal(whole[i], other[i]) for i in arm)
+    plain = TrainingBatches(w, MixtureBatchSampler(w, 4, "per_head", 3, 0, 8), None)
+    assert plain[arm[0]]["observation"]["image_primary"].dtype == torch.uint8
 
 
 def test_validation_split_is_disjoint_fixed_and_covers_every_episode():

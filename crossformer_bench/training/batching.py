@@ -1,5 +1,6 @@
 """From training windows to model batches: the batch samplers of the two layouts, image
-augmentation, and the step that embeds instructions and moves a batch to the device.
+augmentation, the batches a DataLoader's workers build, and the step that embeds instructions and
+moves a batch to the device.
 
 Layouts (``bench/train_speed.py`` measures both):
 
@@ -8,8 +9,8 @@ Layouts (``bench/train_speed.py`` measures both):
 - ``padded``: each batch mixes every dataset by weight and every sample carries every token group
   (the paper's layout: missing groups are zeros with their masks off).
 
-Batch ``k`` of a run is drawn from ``(seed, k)`` alone, so a resumed run draws the same batches
-as an uninterrupted one.
+Batch ``k`` of a run is drawn, and augmented, from ``(seed, k)`` alone, so a resumed run draws the
+same batches as an uninterrupted one, whatever the number of loader workers.
 """
 
 from __future__ import annotations
@@ -19,14 +20,15 @@ import math
 import numpy as np
 import torch
 from torch.nn import functional as F
-from torch.utils.data import Sampler
+from torch.utils.data import Dataset, Sampler
 
 from crossformer_bench import spec
-from crossformer_bench.data.windows import TrainingWindows
+from crossformer_bench.data.windows import TrainingWindows, collate_windows
 from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.policies.torch_utils import to_device
 
 LAYOUTS = ("per_head", "padded")
+_GRAY = torch.tensor([0.299, 0.587, 0.114])  # ITU-R 601 luma weights
 
 
 class MixtureBatchSampler(Sampler[list[int]]):
@@ -71,6 +73,33 @@ class MixtureBatchSampler(Sampler[list[int]]):
             yield self.batch(k)
 
 
+class TrainingBatches(Dataset):
+    """Item ``i`` is batch ``sampler.start + i``: its windows collated and, with an
+    ``augment_seed``, cropped and jittered (``augment_images``) from ``(augment_seed, k)``.
+
+    Read through a ``DataLoader(batch_size=None, num_workers=N)`` the augmentation runs in the
+    workers, beside the model's step rather than after it: on the 2-core CPU it was a quarter
+    of the training process's time when the main process did it (py-spy on the CrossFormer
+    ``cpu`` run).
+    """
+
+    def __init__(
+        self, windows: TrainingWindows, sampler: MixtureBatchSampler, augment_seed: int | None
+    ):
+        self.windows, self.sampler, self.augment_seed = windows, sampler, augment_seed
+
+    def __len__(self) -> int:
+        return len(self.sampler)
+
+    def __getitem__(self, i: int) -> dict:
+        k = self.sampler.start + i
+        batch = collate_windows([self.windows[j] for j in self.sampler.batch(k)])
+        if self.augment_seed is not None:
+            seed = int(np.random.SeedSequence((self.augment_seed, k)).generate_state(1)[0])
+            augment_images(batch, torch.Generator().manual_seed(seed))
+        return batch
+
+
 def validation_batches(
     windows: TrainingWindows, batch_size: int, per_head: int, seed: int
 ) -> list[list[int]]:
@@ -89,17 +118,19 @@ def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), ji
 
     Images become floats in [0, 1]. Each sample draws one crop and one jitter, applied alike to
     every timestep of a view, its goal image and its future frame (``future_<view>``, a distance
-    target), so motion and the goals stay consistent.
+    target), so motion and the goals stay consistent. A sample's frames travel as the channels of
+    one image, so one sampling grid serves them all, and the three jitters, each affine in the
+    pixel and the original grey level, are applied as one ``a * x + offset``.
     """
     obs, task = batch["observation"], batch["task"]
     for key in spec.IMAGE_KEYS:
         if key not in obs:
             continue
-        x = obs[key].float() / 255.0  # (B, W, H, W, 3)
-        b, w = x.shape[:2]
+        w = obs[key].shape[1]
         goals = [k for k in (key, f"future_{key}") if k in task]  # its goal, a distance target
-        frames = torch.cat([x, *(task[k].float()[:, None] / 255.0 for k in goals)], 1)
-        n = frames.shape[1]
+        frames = torch.cat([obs[key], *(task[k][:, None] for k in goals)], 1)  # (B, n, H, W, 3)
+        b, n, h, wd, _ = frames.shape
+        imgs = frames.permute(0, 1, 4, 2, 3).reshape(b, n * 3, h, wd).float().div_(255.0)
         s = torch.empty(b).uniform_(*scale, generator=generator).sqrt()
         ratio = torch.empty(b).uniform_(math.log(0.9), math.log(1.1), generator=generator).exp()
         sx, sy = (s * ratio.sqrt()).clamp(max=1.0), (s / ratio.sqrt()).clamp(max=1.0)
@@ -107,37 +138,28 @@ def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), ji
         ty = (torch.rand(b, generator=generator) * 2 - 1) * (1 - sy)
         theta = torch.zeros(b, 2, 3)
         theta[:, 0, 0], theta[:, 0, 2], theta[:, 1, 1], theta[:, 1, 2] = sx, tx, sy, ty
-        imgs = frames.flatten(0, 1).permute(0, 3, 1, 2)  # (B*n, 3, H, W)
-        grid = F.affine_grid(theta.repeat_interleave(n, 0), list(imgs.shape), align_corners=False)
+        grid = F.affine_grid(theta, [b, n * 3, h, wd], align_corners=False)
         imgs = F.grid_sample(
             imgs, grid, mode="bilinear", padding_mode="border", align_corners=False
-        )
-        bright, contrast, sat = (
-            1 + (torch.rand(3, b, generator=generator) * 2 - 1) * jitter
-        ).repeat_interleave(n, 1)[:, :, None, None, None]
-        gray = (imgs * torch.tensor([0.299, 0.587, 0.114])[None, :, None, None]).sum(1, True)
-        imgs = imgs * bright
-        imgs = (imgs - gray.mean((2, 3), True)) * contrast + gray.mean((2, 3), True)
-        imgs = (imgs - gray) * sat + gray
-        imgs = imgs.clamp(0, 1).permute(0, 2, 3, 1).reshape(b, n, *x.shape[2:])
+        ).view(b, n, 3, h, wd)
+        bright, contrast, sat = (1 + (torch.rand(3, b, generator=generator) * 2 - 1) * jitter)[
+            :, :, None, None, None, None
+        ]
+        gray = (imgs * _GRAY[:, None, None]).sum(2, True)  # (B, n, 1, H, W)
+        # sat * (contrast * (bright * x - m) + m - g) + g, m the grey level's mean over the image
+        offset = torch.addcmul(sat * (1 - contrast) * gray.mean((3, 4), True), 1 - sat, gray)
+        imgs = torch.addcmul(offset, sat * contrast * bright, imgs).clamp_(0, 1)
+        imgs = imgs.permute(0, 1, 3, 4, 2)  # (B, n, H, W, 3), a view of the channels-first data
         obs[key] = imgs[:, :w]
         for i, k in enumerate(goals):
             task[k] = imgs[:, w + i]
 
 
-def to_model_batch(
-    batch: dict,
-    language: LanguageEncoder,
-    device: torch.device,
-    augment: torch.Generator | None = None,
-) -> dict:
-    """A collated windows batch -> the model's input: instructions embedded, images augmented
-    (when ``augment`` is a generator), tensors on ``device``."""
+def to_model_batch(batch: dict, language: LanguageEncoder, device: torch.device) -> dict:
+    """A collated windows batch -> the model's input: instructions embedded, tensors on
+    ``device``."""
     task = dict(batch["task"])
     task["language_embedding"] = torch.from_numpy(
         language.embed(task.pop(spec.LANGUAGE_INSTRUCTION))
     )
-    out = {**batch, "task": task, "observation": dict(batch["observation"])}
-    if augment is not None:
-        augment_images(out, augment)
-    return to_device(out, device)
+    return to_device({**batch, "task": task}, device)

@@ -41,6 +41,7 @@ from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.training.batching import (
     LAYOUTS,
     MixtureBatchSampler,
+    TrainingBatches,
     to_model_batch,
     validation_batches,
 )
@@ -416,13 +417,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
 
     def loader(windows, seed, start, stop, workers):
         sampler = MixtureBatchSampler(windows, cfg.batch_size, cfg.layout, seed, start, stop)
-        return DataLoader(
-            windows,
-            batch_sampler=sampler,
-            collate_fn=collate_windows,
-            num_workers=workers,
-            persistent_workers=False,
-        )
+        batches = TrainingBatches(windows, sampler, seed * 7919 if cfg.augment else None)
+        return DataLoader(batches, batch_size=None, num_workers=workers, persistent_workers=False)
 
     # The same number of fixed batches of every head (by weight a few batches would miss a
     # head, and the best checkpoint would be picked without it).
@@ -434,7 +430,6 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         collate_fn=collate_windows,
     )
     val_batches = [to_model_batch(b, language, device) for b in val_loader]
-    augment = torch.Generator().manual_seed(cfg.seed * 7919 + state["step"])
     log = _Log(out)
     start_step, wall0, t0 = state["step"], state["wall_s"], time.perf_counter()
     last_save = time.perf_counter()
@@ -462,7 +457,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     window: dict[str, list[float]] = {}
     try:
         for batch in loader(train_windows, cfg.seed, start_step, cfg.steps, cfg.workers):
-            batch = to_model_batch(batch, language, device, augment if cfg.augment else None)
+            batch = to_model_batch(batch, language, device)
             with torch.autocast(device.type, dtype=torch.bfloat16, enabled=amp):
                 loss, metrics = model(batch, all_groups=all_groups)
             optimizer.zero_grad(set_to_none=True)
