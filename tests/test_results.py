@@ -117,6 +117,17 @@ def test_diverged_and_clipped_episodes_are_reported():
     assert f"{SPOON}: actions clipped to the action space on 4 of 30 steps" in text
 
 
+def test_partial_success_is_counted_where_the_env_reports_it():
+    episodes = _episodes(SPOON, [1.0, 0.0, 0.0]) + _episodes(LOCO, [0.5])
+    for e, partial in zip(episodes, (True, True, False, True), strict=True):
+        e["partial_success"] = partial
+    results = summarize(episodes + _episodes(CARROT, [0.0]), paper_env_specs(), "paper")
+    assert [r.partial for r in results] == [2, None, 1]  # no stage reported: None
+    text = render_markdown(results, RunConfig("random", "paper"))
+    assert "Partial success" in text and "spoon on the cloth 2/3" in text
+    assert "carrot" not in text.split("Partial success")[1].split("\n")[0]  # no stage: no entry
+
+
 def _board_row(policy, env_id, score, trials, protocol="paper", checkpoint="", version="0.1.0"):
     return {
         "policy": policy,

@@ -53,6 +53,7 @@ class TaskResult:
     steps: int
     diverged: int
     clipped_steps: int
+    partial: int | None = None  # episodes that reached the task's first stage, where it has one
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,9 @@ def summarize(
                 steps=sum(e["steps"] for e in eps),
                 diverged=sum(1 for e in eps if e.get("diverged")),
                 clipped_steps=sum(e.get("clipped_steps", 0) for e in eps),
+                partial=None
+                if all(e.get("partial_success") is None for e in eps)
+                else sum(1 for e in eps if e.get("partial_success")),
             )
         )
     return results
@@ -223,6 +227,14 @@ def render_markdown(
         notes.append(
             f"{', '.join(excluded)} is left out of the second average, as the paper leaves it out "
             "of its best-prior-method average (no prior imitation method exists for it)."
+        )
+    staged = [r for r in results if r.partial is not None and r.spec.metric == SUCCESS]
+    if staged:
+        notes.append(
+            "Partial success (the task's first stage, as each env's docstring defines it: a grasp, "
+            "the sponge picked up, the pot tipped, the cap off, the knife drawn): "
+            + "; ".join(f"{task_text(r.spec)} {r.partial}/{r.trials}" for r in staged)
+            + "."
         )
     for r in results:
         if r.diverged:
