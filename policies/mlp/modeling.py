@@ -11,7 +11,7 @@ import torch
 from torch import nn
 
 from crossformer_bench import spec
-from crossformer_bench.policies.losses import HEAD_NAMES, masked_l1
+from crossformer_bench.policies.losses import batch_heads, masked_l1
 from crossformer_bench.policies.mlp.configuration import MLPConfig, proprio_key
 
 
@@ -48,11 +48,8 @@ class MLPModel(nn.Module):
         """Normalised action chunks (B, 1, chunk, action_dim) for each head of ``heads``
         (default: the heads in the batch's ``head_mask``)."""
         obs = batch["observation"]
-        if heads is None:
-            present = batch["head_mask"].any(0)
-            heads = [h for h in self.config.heads if present[HEAD_NAMES.index(h)]]
         out = {}
-        for h in heads:
+        for h in batch_heads(batch, tuple(self.config.heads), heads):
             key = self.proprio[h]
             x = obs[key].float()
             b = x.shape[0]
