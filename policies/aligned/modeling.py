@@ -14,7 +14,11 @@ import torch
 
 from crossformer_bench import spec
 from crossformer_bench.policies.aligned.configuration import SHARED_HEAD
-from crossformer_bench.policies.crossformer.configuration import PROPRIO_GROUPS, readout_group
+from crossformer_bench.policies.crossformer.configuration import (
+    PROPRIO_GROUPS,
+    VIEWS,
+    readout_group,
+)
 from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
 from crossformer_bench.policies.losses import HEAD_NAMES, masked_l1
 
@@ -47,6 +51,16 @@ def merge_views(batch: dict) -> dict:
 
 class AlignedModel(CrossFormerModel):
     """See the module docstring."""
+
+    def __init__(self, config):
+        super().__init__(config)
+        # Navigation rows see through the shared slot's encoder and read out through the shared
+        # head: the navigation view's encoder, position embeddings, readouts and head go unused.
+        nav = VIEWS[NAV_VIEW]
+        del self.image_encoders[nav.encoder], self.position[nav.group]
+        for head in config.heads:
+            if head != SHARED_HEAD:
+                del self.position[readout_group(head)], self.action_heads[head]
 
     def predict(
         self, batch: dict, heads: list[str] | None = None, all_groups: bool = False
