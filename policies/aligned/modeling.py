@@ -20,7 +20,7 @@ from crossformer_bench.policies.crossformer.configuration import (
     readout_group,
 )
 from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
-from crossformer_bench.policies.losses import HEAD_NAMES, masked_l1
+from crossformer_bench.policies.losses import HEAD_NAMES, batch_heads, masked_l1
 
 SLOT = spec.IMAGE_PRIMARY  # the one camera slot
 NAV_VIEW = spec.IMAGE_NAV
@@ -66,9 +66,7 @@ class AlignedModel(CrossFormerModel):
         self, batch: dict, heads: list[str] | None = None, all_groups: bool = False
     ) -> dict[str, torch.Tensor]:
         """Each asked head's (B, k, chunk, its action_dim) slice of the shared head's chunks."""
-        present = batch["head_mask"].any(0)
-        if heads is None:
-            heads = [h for h in self.config.heads if present[HEAD_NAMES.index(h)]]
+        heads = batch_heads(batch, tuple(self.config.heads), heads)
         if not heads:
             return {}
         merged = merge_views(batch)
