@@ -5,9 +5,10 @@ Usage: ``python bench/execution_modes.py --checkpoint CKPT --head single_arm [--
 [--trials 24] [--workers 2] [--envs-per-worker 4] [--root runs/execution_modes] [ENV_ID ...]``.
 A mode is N (the first N actions of each chunk, then a new query), ``all`` or ``ensemble``
 (query every step, average the overlapping predictions as ACT does). Default rows: the paper's
-rows of the head (the extended protocol's seeds; Go1 with ``--go1-trials``). Each mode's run
+rows of the head (Go1 with ``--go1-trials``). Each mode's run
 resumes in its own folder under ``--root``. Prints, per row and mode, the score with its 95%
-interval and the wall time per episode.
+interval and the wall time per episode. The episodes are the ``dev`` protocol's (``--protocol``):
+tuning seeds, so a mode is never chosen on the episodes its score is then reported on.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import argparse
 from pathlib import Path
 
 from crossformer_bench import spec
-from crossformer_bench.evaluation import RunConfig, evaluate
+from crossformer_bench.evaluation import PROTOCOLS, RunConfig, evaluate
 from crossformer_bench.evaluation.results import summarize
 from crossformer_bench.policies.checkpoint import read_meta
 from crossformer_bench.policies.config_checks import execution_text, parse_execution
@@ -28,6 +29,7 @@ def main() -> None:
     parser.add_argument("--policy", default="crossformer")
     parser.add_argument("--head", required=True, choices=list(spec.HEADS))
     parser.add_argument("--modes", default="1,2,4", help="comma-separated: N, all, ensemble")
+    parser.add_argument("--protocol", default="dev", choices=list(PROTOCOLS))
     parser.add_argument("--trials", type=int, default=24)
     parser.add_argument("--go1-trials", type=int, default=2)
     parser.add_argument("--workers", type=int, default=2)
@@ -49,7 +51,7 @@ def main() -> None:
             trials = args.go1_trials if row.embodiment == "Go1" else args.trials
             cfg = RunConfig(
                 args.policy,
-                "extended",
+                args.protocol,
                 trials=trials,
                 checkpoint=str(Path(args.checkpoint).resolve()),
                 image_size=image_size,
@@ -62,10 +64,11 @@ def main() -> None:
                 workers=args.workers,
                 envs_per_worker=args.envs_per_worker,
             )
-            (r,) = summarize(episodes, [row], "extended")
+            (r,) = summarize(episodes, [row], args.protocol)
             wall = sum(e["wall_s"] for e in episodes) / max(1, len(episodes))
             results[mode][row.id] = (r, wall)
-    print(f"\n{args.policy} {args.checkpoint}: {args.head} chunks run per mode (extended seeds)")
+    seeds = f"{args.protocol} seeds"
+    print(f"\n{args.policy} {args.checkpoint}: {args.head} chunks run per mode ({seeds})")
     print("| row | " + " | ".join(f"{args.head}={m}" for m in results) + " |")
     print("|" + " --- |" * (1 + len(results)))
     for row in rows:

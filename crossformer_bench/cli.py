@@ -364,7 +364,10 @@ def evaluate_cmd(
     atomic_write(out / "results.md", table)
     plot_results(results, out / "results.png", f"{policy}: {protocol} protocol")
     unmet = [f"{r.spec.id} ({r.trials})" for r in results if not proto.accepts(r.spec, r.trials)]
-    if unmet:
+    if not proto.leaderboard:
+        unmet = [f"{protocol!r} is a tuning protocol"]
+        err_console.print(f"[yellow]submission.csv not written:[/] {unmet[0]}, never on the board")
+    elif unmet:
         err_console.print(
             f"[yellow]submission.csv not written:[/] trial counts do not meet protocol "
             f"{protocol!r}: {', '.join(unmet)}"

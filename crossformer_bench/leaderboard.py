@@ -21,6 +21,9 @@ from crossformer_bench.evaluation.runner import RunConfig
 from crossformer_bench.fileio import atomic_write
 from crossformer_bench.spec import ENVS, SUCCESS, EnvSpec
 
+# The protocols whose runs may be submitted (not the tuning protocol).
+BOARD_PROTOCOLS = tuple(name for name, p in PROTOCOLS.items() if p.leaderboard)
+
 COLUMNS = (
     "submission",
     "policy",
@@ -202,7 +205,11 @@ def _check_row(
     if row["env_id"] and spec is None:
         problems.append(f"unknown env_id {row['env_id']!r}; valid ids: {', '.join(envs)}")
     if row["protocol"] and protocol is None:
-        problems.append(f"unknown protocol {row['protocol']!r}; valid: {', '.join(PROTOCOLS)}")
+        problems.append(
+            f"unknown protocol {row['protocol']!r}; valid: {', '.join(BOARD_PROTOCOLS)}"
+        )
+    if protocol is not None and not protocol.leaderboard:
+        problems.append(f"protocol {protocol.name!r} is for tuning and never on the board")
     if spec is None or protocol is None or problems:
         return row, problems
 

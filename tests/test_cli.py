@@ -7,6 +7,7 @@ from toy_env import TOY_ID, TOY_SPEC
 from typer.testing import CliRunner
 
 from crossformer_bench import cli, leaderboard
+from crossformer_bench.evaluation import PROTOCOLS
 from crossformer_bench.spec import ENVS
 
 runner = CliRunner()
@@ -106,6 +107,18 @@ def test_trials_below_the_protocol_write_no_submission(monkeypatch, tmp_path):
     assert result.exit_code == 0, result.output
     assert "submission.csv not written" in result.output
     assert not (out / "submission.csv").exists() and (out / "results.md").exists()
+
+
+def test_a_dev_protocol_run_writes_no_submission(monkeypatch, tmp_path):
+    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    out = tmp_path / "out"
+    args = ["--suite", TOY_ID, "--out", str(out), "--protocol", "dev", "--image-size", "8"]
+    result = _run("evaluate", "--policy", "scripted", *args)
+    assert result.exit_code == 0, result.output
+    assert "'dev' is a tuning protocol" in result.output
+    assert not (out / "submission.csv").exists()
+    seeds = [json.loads(line)["seed"] for line in (out / "episodes.jsonl").open()]
+    assert sorted(seeds) == list(PROTOCOLS["dev"].seeds(TOY_SPEC))
 
 
 def test_leaderboard_validate_command(tmp_path):

@@ -66,7 +66,16 @@ def test_schema_example_validates(tmp_path):
         ([GOOD.replace(",0.75,", ",nan,")], HEADER, r":2: score must be finite"),
         ([GOOD.replace(",0.75,", ",0.7,")], HEADER, r":2: score 0.7 is not a whole number"),
         ([GOOD.replace(",success,", ",subgoal_fraction,")], HEADER, r":2: metric of .* 'success'"),
-        ([GOOD.replace(",paper,", ",long,")], HEADER, r":2: unknown protocol 'long'"),
+        (
+            [GOOD.replace(",paper,", ",long,")],
+            HEADER,
+            r":2: unknown protocol 'long'; valid: paper, extended$",
+        ),
+        (
+            [GOOD.replace(",paper,", ",dev,")],
+            HEADER,
+            r":2: protocol 'dev' is for tuning and never on the board",
+        ),
         ([GOOD.replace(",,,128", ",0.5,0.9,128")], HEADER, r":2: ci_low and ci_high must be empty"),
         ([GOOD.replace(",128,", ",4,")], HEADER, r":2: image_size must be >= 8"),
         ([GOOD.replace("2025-01-31", "31/01/2025")], HEADER, r":2: date must be YYYY-MM-DD"),

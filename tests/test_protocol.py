@@ -3,6 +3,7 @@
 import pytest
 from toy_env import TOY_SPEC
 
+from crossformer_bench.data.generate import SEED_BASE
 from crossformer_bench.evaluation.protocol import (
     PROTOCOLS,
     get_protocol,
@@ -31,6 +32,17 @@ def test_extended_protocol_has_75_trials_on_disjoint_seeds_and_10_go1_runs():
     go1 = [s for s in ENVS.values() if s.embodiment == "Go1"]
     assert go1 and all(len(extended.seeds(s)) == 10 for s in go1)
     assert extended.rule(go1[0]) == "at least 10"
+
+
+def test_dev_protocol_tunes_on_seeds_of_its_own_and_never_reaches_the_board():
+    dev = PROTOCOLS["dev"]
+    assert not dev.leaderboard and all(PROTOCOLS[p].leaderboard for p in ("paper", "extended"))
+    for spec in ENVS.values():
+        seeds = set(dev.seeds(spec, trials=1000))
+        for other in ("paper", "extended"):
+            assert not seeds & set(PROTOCOLS[other].seeds(spec, trials=1000))
+        assert max(seeds) < SEED_BASE  # the data generators' seeds start there
+    assert len(dev.seeds(ENVS["CrossFormer/ALOHA-Uncap-v0"])) == 24
 
 
 def test_trials_override_and_bounds():

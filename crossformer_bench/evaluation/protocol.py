@@ -3,7 +3,9 @@
 ``paper`` repeats the paper's detailed results table: each env's ``paper_trials`` on seeds
 ``0 .. n-1``. ``extended`` runs at least 75 trials a task (SimplerEnv's maintainers advise against
 25-trial noise) on a disjoint seed range and reports 95% confidence intervals: Wilson for success
-metrics, a Student t-interval (clipped to the metric's range) for fractional metrics.
+metrics, a Student t-interval (clipped to the metric's range) for fractional metrics. ``dev`` is
+for choices made by measurement (how a policy's chunks run, a checkpoint to ship): its own seeds,
+so nothing is tuned on the episodes a score is reported on, and never on the leaderboard.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ class Protocol:
 
     ``exact``: a run must use exactly ``trials(spec)`` trials per env (paper); otherwise at least
     that many (extended). ``confidence`` is the level of the reported intervals, ``None`` for none.
+    ``leaderboard``: whether its scores may be submitted (not the tuning protocol's).
     """
 
     name: str
@@ -42,6 +45,7 @@ class Protocol:
     min_trials: int = 0
     exact: bool = True
     confidence: float | None = None
+    leaderboard: bool = True
 
     def trials(self, spec: EnvSpec) -> int:
         """The protocol's trial count for ``spec``: the paper's, raised to ``min_trials`` (as
@@ -121,6 +125,15 @@ PROTOCOLS: dict[str, Protocol] = {
             min_trials=75,
             exact=False,
             confidence=0.95,
+        ),
+        Protocol(
+            "dev",
+            "tuning seeds for choices made by measurement, disjoint from both; never on the board",
+            seed_offset=2 * SEED_BLOCK,
+            min_trials=24,
+            exact=False,
+            confidence=0.95,
+            leaderboard=False,
         ),
     )
 }
