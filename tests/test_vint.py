@@ -11,7 +11,11 @@ from helpers import train_tiny
 
 from crossformer_bench.data.generate import GenerateConfig, generate
 from crossformer_bench.data.mixture import get_mixture
-from crossformer_bench.data.windows import FUTURE_HORIZON, TrainingWindows
+from crossformer_bench.data.windows import (
+    FUTURE_HORIZON,
+    FUTURE_NEGATIVE_FRACTION,
+    TrainingWindows,
+)
 from crossformer_bench.envs.nav.topomap import TopologicalMap
 from crossformer_bench.evaluation import RunConfig, evaluate
 from crossformer_bench.policies import make_policy
@@ -70,16 +74,24 @@ def test_windows_give_a_future_frame_and_its_distance(nav_data):
     windows = TrainingWindows(
         {"locobot_sim": nav_data / "locobot_sim"}, get_mixture("single:locobot_sim"), window=2
     )
-    seen = set()
-    for i in range(0, len(windows), 7):
+    seen, negatives = set(), 0
+    for i in range(len(windows)):
         sample = windows[i]
         si, ei, t = windows._index[i]
         steps = int(sample["task"]["future_steps"])
         assert 0 <= steps <= FUTURE_HORIZON and sample["task"]["pad_mask_dict"][FUTURE]
+        if sample["task"]["future_negative"]:
+            # A view of the other episode, labelled the farthest distance.
+            negatives += 1
+            assert steps == FUTURE_HORIZON
+            views = windows._group(si, 1 - ei)["obs"]["image_nav"][()]
+            assert (views == sample["task"][FUTURE]).all(axis=(1, 2, 3)).any()
+            continue
         frame = windows._group(si, ei)["obs"]["image_nav"][t + steps]
         np.testing.assert_array_equal(sample["task"][FUTURE], frame)
         seen.add(steps)
     assert len(seen) > 3
+    assert 0.2 * FUTURE_NEGATIVE_FRACTION < negatives / len(windows) < 3 * FUTURE_NEGATIVE_FRACTION
 
 
 def _hand_built(n=12, size=16, seed=0):

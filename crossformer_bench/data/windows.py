@@ -21,7 +21,10 @@ proportion to its mixture weight. A sample for frame ``t`` (the CrossFormer/Octo
 - Where the mixture has the navigation view, ``task["future_image_nav"]`` and
   ``task["future_steps"]``: a frame of the same episode up to ``FUTURE_HORIZON`` steps ahead and
   its distance in steps (the target of a temporal-distance head, as ViNT trains its localizer);
-  zeros and masked for the other embodiments.
+  zeros and masked for the other embodiments. A share ``FUTURE_NEGATIVE_FRACTION`` of them is a
+  negative instead (``task["future_negative"]``): a frame of another episode of the dataset, at
+  the farthest distance, ``FUTURE_HORIZON``, as ViNT's negative mining labels it, so the head
+  learns that a view from elsewhere is far, not only how far ahead a view of this path lies.
 
 ``split`` holds out a fixed share of each dataset's episodes (``"val"``) from the rest
 (``"train"``), chosen by a permutation seeded by the dataset's name, so the split is the same in
@@ -57,6 +60,8 @@ VAL_FRACTION = 0.05
 # most (ViNT's distance head predicts up to 20 steps).
 FUTURE_VIEW = spec.IMAGE_NAV
 FUTURE_HORIZON = 20
+# ViNT draws the goal offset from 0..20 and takes offset 0 as a negative: one draw in 21.
+FUTURE_NEGATIVE_FRACTION = 1 / (FUTURE_HORIZON + 1)
 
 
 @dataclass
@@ -276,16 +281,25 @@ class TrainingWindows(Dataset):
             mask[i, : head.chunk, : head.action_dim] = (real & pad[i])[:, None]
         if FUTURE_VIEW in self.image_keys:
             # Navigation's temporal-distance target (ViNT's distance head): a frame of the same
-            # episode at most FUTURE_HORIZON steps ahead, and how many steps ahead it is. Drawn
-            # last, so every draw above is what it is without it.
+            # episode at most FUTURE_HORIZON steps ahead, and how many steps ahead it is, or a
+            # negative. Drawn last, so every draw above is what it is without it.
             future = f"future_{FUTURE_VIEW}"
+            negative = False
             if FUTURE_VIEW in emb.cameras:
                 future_t = int(rng.integers(t, min(n, t + FUTURE_HORIZON + 1)))
                 task[future] = g["obs"][FUTURE_VIEW][future_t]
                 task["future_steps"] = np.int64(future_t - t)
+                m = len(s.episodes)
+                if m > 1 and rng.random() < FUTURE_NEGATIVE_FRACTION:
+                    negative = True
+                    other = (ei + 1 + int(rng.integers(m - 1))) % m
+                    frame = int(rng.integers(s.episodes[other][2]))
+                    task[future] = self._group(si, other)["obs"][FUTURE_VIEW][frame]
+                    task["future_steps"] = np.int64(FUTURE_HORIZON)
             else:
                 task[future] = self._image_zeros(1)[0]
                 task["future_steps"] = np.int64(0)
+            task["future_negative"] = np.bool_(negative)
             task_mask[future] = FUTURE_VIEW in emb.cameras
         head_mask = np.array([h == emb.head for h in HEAD_NAMES])
         return {
