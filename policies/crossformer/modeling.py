@@ -28,7 +28,7 @@ from crossformer_bench.policies.crossformer.tokenizers import (
     ImageTokenizer,
     ProprioTokenizer,
 )
-from crossformer_bench.policies.losses import HEAD_NAMES, masked_l1
+from crossformer_bench.policies.losses import HEAD_NAMES, batch_heads, masked_l1
 
 
 class Block(nn.Module):
@@ -104,10 +104,9 @@ class CrossFormerModel(nn.Module):
         """The observation keys and heads whose groups enter the context for ``batch``."""
         obs, masks = batch["observation"], batch["observation"]["pad_mask_dict"]
         keys = [k for k in (*VIEWS, *PROPRIO_GROUPS) if k in obs]
-        heads_present = batch["head_mask"].any(0)
-        heads = [h for h in self.config.heads if heads_present[HEAD_NAMES.index(h)]]
         if all_groups:
             return keys, list(self.config.heads)
+        heads = batch_heads(batch, tuple(self.config.heads), None)
         return [k for k in keys if bool(masks[k].any())], heads
 
     def tokenize(
