@@ -364,9 +364,12 @@ def evaluate_cmd(
     atomic_write(out / "results.md", table)
     plot_results(results, out / "results.png", f"{policy}: {protocol} protocol")
     unmet = [f"{r.spec.id} ({r.trials})" for r in results if not proto.accepts(r.spec, r.trials)]
+    submit = proto.leaderboard and not unmet
     if not proto.leaderboard:
-        unmet = [f"{protocol!r} is a tuning protocol"]
-        err_console.print(f"[yellow]submission.csv not written:[/] {unmet[0]}, never on the board")
+        err_console.print(
+            f"[yellow]submission.csv not written:[/] {protocol!r} is a tuning protocol, "
+            "never on the board"
+        )
     elif unmet:
         err_console.print(
             f"[yellow]submission.csv not written:[/] trial counts do not meet protocol "
@@ -379,7 +382,7 @@ def evaluate_cmd(
     console.print(Markdown(table))
     console.print(
         f"Wrote {out}/: episodes.jsonl, results.md, results.png"
-        + ("" if unmet else ", submission.csv")
+        + (", submission.csv" if submit else "")
     )
 
 

@@ -287,15 +287,16 @@ class TrainingWindows(Dataset):
             negative = False
             if FUTURE_VIEW in emb.cameras:
                 future_t = int(rng.integers(t, min(n, t + FUTURE_HORIZON + 1)))
-                task[future] = g["obs"][FUTURE_VIEW][future_t]
-                task["future_steps"] = np.int64(future_t - t)
                 m = len(s.episodes)
-                if m > 1 and rng.random() < FUTURE_NEGATIVE_FRACTION:
-                    negative = True
+                negative = m > 1 and rng.random() < FUTURE_NEGATIVE_FRACTION
+                if negative:
                     other = (ei + 1 + int(rng.integers(m - 1))) % m
                     frame = int(rng.integers(s.episodes[other][2]))
                     task[future] = self._group(si, other)["obs"][FUTURE_VIEW][frame]
                     task["future_steps"] = np.int64(FUTURE_HORIZON)
+                else:
+                    task[future] = g["obs"][FUTURE_VIEW][future_t]
+                    task["future_steps"] = np.int64(future_t - t)
             else:
                 task[future] = self._image_zeros(1)[0]
                 task["future_steps"] = np.int64(0)
