@@ -878,7 +878,9 @@ def leaderboard_add_cmd(
     board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
     replace: Annotated[
         bool,
-        typer.Option(help="Replace the board's rows of the same policy, env and protocol."),
+        typer.Option(
+            help="Replace the board's rows of the same policy, checkpoint, env and protocol."
+        ),
     ] = False,
 ) -> None:
     """Validate a submission and add its rows to the board (refused files leave it unchanged)."""

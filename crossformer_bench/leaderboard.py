@@ -304,6 +304,13 @@ def read_board(board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) ->
     return parse(text, str(path), envs)
 
 
+def _entry(row: Mapping) -> tuple[str, str, str, str]:
+    """What the board holds once: a policy (with its checkpoint: two checkpoints of one policy,
+    such as a CrossFormer and a single-robot baseline, are two entries) on an env under a
+    protocol."""
+    return (row["policy"], row["checkpoint"], row["env_id"], row["protocol"])
+
+
 def add(
     path: str | Path,
     board: str | Path = BOARD,
@@ -313,9 +320,9 @@ def add(
     """Validate submission file ``path`` and append its rows to the board; returns the count.
 
     Refused (``SubmissionError`` naming the line) when the file is hostile or malformed (see
-    ``_screen`` and ``parse``), or when a row repeats a (policy, env, protocol) already on the
-    board or reuses a submission name. ``replace`` first drops the board's rows of the file's
-    (policy, env, protocol) triples instead (a rerun of a reference policy after an env changed).
+    ``_screen`` and ``parse``), or when a row repeats an entry (``_entry``) already on the board
+    or reuses a submission name. ``replace`` first drops the board's rows of the file's entries
+    instead (a rerun of a reference policy after an env changed).
     The board is written through a temp file and a rename, so it is never half written, and left
     byte-identical on any refusal."""
     path = Path(path)
@@ -326,21 +333,25 @@ def add(
     rows = parse(_screen(data, str(path)), str(path), envs)
     existing = read_board(board, envs)
     if replace:
-        mine = {(r["policy"], r["env_id"], r["protocol"]) for r in rows}
-        existing = [r for r in existing if (r["policy"], r["env_id"], r["protocol"]) not in mine]
-    taken = {(r["policy"], r["env_id"], r["protocol"]): r["submission"] for r in existing}
+        mine = {_entry(r) for r in rows}
+        existing = [r for r in existing if _entry(r) not in mine]
+    taken = {_entry(r): r["submission"] for r in existing}
     names = {r["submission"] for r in existing}
     errors, seen = [], {}
     for row in rows:
         line = row["line"]
-        key = (row["policy"], row["env_id"], row["protocol"])
+        key = _entry(row)
         if key in taken:
+            policy, checkpoint, env_id, protocol = key
+            of = f" of checkpoint {checkpoint!r}" if checkpoint else ""
             errors.append(
-                f"{path}:{line}: the board already has policy {key[0]!r} on {key[1]} under "
-                f"protocol {key[2]!r} (submission {taken[key]!r})"
+                f"{path}:{line}: the board already has policy {policy!r}{of} on {env_id} under "
+                f"protocol {protocol!r} (submission {taken[key]!r})"
             )
         elif key in seen:
-            errors.append(f"{path}:{line}: repeats policy, env and protocol of line {seen[key]}")
+            errors.append(
+                f"{path}:{line}: repeats policy, checkpoint, env and protocol of line {seen[key]}"
+            )
         if row["submission"] in names:
             errors.append(f"{path}:{line}: submission name {row['submission']!r} is taken")
         seen.setdefault(key, line)

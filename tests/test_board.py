@@ -142,3 +142,13 @@ def test_replace_swaps_the_rows_of_a_rerun_and_nothing_else(tmp_path, board):
         ("a", "scripted", 0.5),
         ("r", "random", 0.0),
     ]
+
+
+def test_two_checkpoints_of_one_policy_are_two_entries_and_one_checkpoint_is_one(tmp_path, board):
+    cf = _row("cf", "crossformer", checkpoint="assets/crossformer_cpu")
+    add(_file(tmp_path, cf, name="cf.csv"), board)
+    sr = _row("sr", "crossformer", checkpoint="assets/single_robot_nav")
+    assert add(_file(tmp_path, sr, name="sr.csv"), board) == 1
+    again = _row("again", "crossformer", checkpoint="assets/single_robot_nav")
+    with pytest.raises(SubmissionError, match="of checkpoint 'assets/single_robot_nav'"):
+        add(_file(tmp_path, again, name="again.csv"), board)

@@ -10,7 +10,12 @@ from typer.testing import CliRunner
 
 from crossformer_bench import __version__, spec
 from crossformer_bench.cli import app
-from crossformer_bench.evaluation.report import ReportError, build_report, render_markdown
+from crossformer_bench.evaluation.report import (
+    ReportError,
+    build_report,
+    render_markdown,
+    write_csv,
+)
 
 SPOON, CARROT = "CrossFormer/WidowX-SpoonOnCloth-v0", "CrossFormer/WidowX-CarrotOnPlate-v0"
 UNCAP, GO1 = "CrossFormer/ALOHA-Uncap-v0", "CrossFormer/Go1-Walk-v0"
@@ -126,6 +131,20 @@ def test_cli_writes_the_table_csv_and_both_figures(tmp_path):
     assert head.startswith("| Embodiment | Task | crossformer | Single-Robot |")
     lines = (out / "report.csv").read_text().splitlines()
     assert lines[0].startswith("column,env_id,embodiment,task,score,ci_low,ci_high,trials")
-    assert any(x.startswith("crossformer,,,average without Go1,0.5,") for x in lines)
+    assert any(x.startswith("crossformer,,,average without Go1 (1 of 12 rows),0.5,") for x in lines)
     bad = CliRunner().invoke(app, ["report", "=x", "--out", str(out)])
     assert bad.exit_code != 0 and "LABEL=RUN" in bad.output
+
+
+def test_an_average_over_part_of_the_table_says_which_part(tmp_path):
+    part = _run(tmp_path / "part", {SPOON: [1], GO1: [1.0]})
+    whole = _run(tmp_path / "whole", {r.id: [0.0] for r in spec.paper_env_specs()})
+    report = build_report([("part", [part]), ("whole", [whole])])
+    n = len(spec.paper_env_specs())
+    lines = render_markdown(report).splitlines()
+    rows = {line.split("|")[1].strip(): line for line in lines if line.startswith("|")}
+    assert f"1.00 (2; 2 of {n} rows) | 0.00 ({n}) |" in rows["**Average**"]
+    assert f"1.00 (1; 1 of {n - 1} rows) | 0.00 ({n - 1}) |" in rows["**Average without Go1**"]
+    write_csv(report, tmp_path / "r.csv")
+    tasks = [line.split(",")[3] for line in (tmp_path / "r.csv").read_text().splitlines()]
+    assert f"average ({2} of {n} rows)" in tasks and "average" in tasks

@@ -1,5 +1,7 @@
-"""The shipped CrossFormer checkpoint (``assets/crossformer_cpu``): what it says it is, and that it
-acts on every evaluated row, each through its own head, from the installed package."""
+"""The shipped learned checkpoints (every ``assets/*/config.json`` in the checkpoint format: the
+CrossFormer and the baselines): each is what it says it is, the best of its run, and acts on
+every evaluated row of the heads its data trained, each through its own head, from the installed
+package."""
 
 from __future__ import annotations
 
@@ -11,33 +13,60 @@ import numpy as np
 import pytest
 
 from crossformer_bench.assets import ASSETS_DIR
+from crossformer_bench.data.datasets import get_dataset
 from crossformer_bench.policies import ChunkExecutor, make_policy
+from crossformer_bench.policies.checkpoint import FORMAT
 from crossformer_bench.spec import EMBODIMENTS, ENVS
 
-SHIPPED = ASSETS_DIR / "crossformer_cpu"
+
+def _shipped() -> dict[str, dict]:
+    found = {}
+    for path in sorted(ASSETS_DIR.glob("*/config.json")):
+        meta = json.loads(path.read_text())
+        if meta.get("format") == FORMAT:
+            found[path.parent.name] = meta
+    return found
 
 
-def test_the_shipped_checkpoint_is_the_best_of_its_run_on_the_paper_mixture():
-    meta = json.loads((SHIPPED / "config.json").read_text())
+SHIPPED = _shipped()
+TRAINED_HEADS = {
+    name: {get_dataset(d).head for d in meta["datasets"]} for name, meta in SHIPPED.items()
+}
+ROWS = [
+    (name, s.id)
+    for name in SHIPPED
+    for s in ENVS.values()
+    if s.evaluated and EMBODIMENTS[s.embodiment].head in TRAINED_HEADS[name]
+]
+
+
+def test_the_crossformer_checkpoint_ships_on_the_paper_mixture():
+    meta = SHIPPED["crossformer_cpu"]
     assert meta["policy"] == "crossformer" and meta["policy_config"] == "cpu"
     assert meta["mixture"] == "crossformer_paper" and meta["layout"] == "per_head"
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_a_shipped_checkpoint_is_the_best_of_its_run(name):
+    meta, folder = SHIPPED[name], ASSETS_DIR / name
     val = [
         r
-        for r in csv.DictReader((SHIPPED / "metrics.csv").open())
+        for r in csv.DictReader((folder / "metrics.csv").open())
         if r["split"] == "val" and r["metric"] == "mse"
     ]
     best = min(val, key=lambda r: float(r["value"]))
     assert int(best["step"]) == meta["step"]
     assert float(best["value"]) == pytest.approx(meta["val_mse"], abs=1e-5)
-    assert (SHIPPED / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert (folder / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert meta["weights_dtype"] == "float16"
 
 
-@pytest.mark.parametrize("env_id", [s.id for s in ENVS.values() if s.evaluated])
-def test_the_shipped_checkpoint_acts_on_every_evaluated_row(env_id):
-    spec = ENVS[env_id]
-    env = gym.make(env_id, image_size=64)
+@pytest.mark.parametrize("name,env_id", ROWS)
+def test_a_shipped_checkpoint_acts_on_every_row_its_data_trained(name, env_id):
+    meta, spec = SHIPPED[name], ENVS[env_id]
+    env = gym.make(env_id, image_size=meta["image_size"])
     try:
-        policy = make_policy("crossformer", env, checkpoint=str(SHIPPED))
+        policy = make_policy(meta["policy"], env, checkpoint=str(ASSETS_DIR / name))
         executor = ChunkExecutor(policy, **policy.chunk_execution())
         obs, info = env.reset(seed=0)
         executor.reset(info["task"], seed=0)

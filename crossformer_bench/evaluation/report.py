@@ -72,6 +72,15 @@ class Column:
     average: Score | None
     average_without: Score | None  # without spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE
 
+    def missing(self, exclude: Sequence[str] = ()) -> list[str]:
+        """The paper's rows (outside embodiments ``exclude``) this column holds no episode of:
+        an average without them covers part of the table only."""
+        return [
+            s.id
+            for s in spec.paper_env_specs()
+            if s.id not in self.rows and s.embodiment not in exclude
+        ]
+
 
 def _read_run(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """A run folder's ``run.json`` and its complete episode records, read only."""
@@ -221,6 +230,21 @@ def _cell(score: Score | None) -> str:
     return f"{score.score:.2f}{ci} ({score.trials})"
 
 
+def _coverage(column: Column, without: bool) -> str:
+    """'K of N rows' when ``column`` lacks some of the paper rows its overall average (or, with
+    ``without``, the average without the Go1) is over; empty when it holds them all."""
+    exclude = spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE if without else ()
+    n = sum(s.embodiment not in exclude for s in spec.paper_env_specs())
+    missing = len(column.missing(exclude))
+    return f"{n - missing} of {n} rows" if missing else ""
+
+
+def _average_cell(column: Column, without: bool) -> str:
+    cell = _cell(column.average_without if without else column.average)
+    coverage = _coverage(column, without)
+    return f"{cell[:-1]}; {coverage})" if cell and coverage else cell
+
+
 def _paper(value: float | None) -> str:
     return "N/A" if value is None else f"{value:.2f}"
 
@@ -273,7 +297,7 @@ def render_markdown(report: Report) -> str:
     paper = _paper_averages(report.rows)
     excluded = ", ".join(spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE)
     for k, label in enumerate(("Average", f"Average without {excluded}")):
-        ours = " | ".join(_cell(c.average if k == 0 else c.average_without) for c in cols)
+        ours = " | ".join(_average_cell(c, k == 1) for c in cols)
         theirs = " | ".join(
             "" if paper[lbl][k] is None else f"{paper[lbl][k]:.2f}" for lbl, _ in PAPER_COLUMNS
         )
@@ -283,7 +307,9 @@ def render_markdown(report: Report) -> str:
         "not averaged); an embodiment's score is pooled over its trials (its interval over "
         "those pooled trials); the overall average is the mean of the embodiment scores, as in "
         f"the paper, and again without {excluded}, which the paper leaves out of its best-prior "
-        "average (no prior imitation method exists for it).",
+        "average (no prior imitation method exists for it). An average marked 'K of N rows' "
+        "covers only the paper rows its column holds (a column still being filled) and does "
+        "not compare with one over the whole table.",
         "Paper columns: the real-robot scores of the paper's detailed table (best prior: Octo on "
         "the WidowX, OpenVLA on the Franka, ACT on ALOHA, ViNT on LoCoBot and the Tello); its "
         "averages are 0.68 / 0.51 / 0.73. Simulation scores and real-robot scores are different "
@@ -327,9 +353,12 @@ def write_csv(report: Report, path: str | Path) -> Path:
                 line(c.label, r.id, r.embodiment, r.task, c.rows[r.id], paper)
         for embodiment, score in c.embodiments.items():
             line(c.label, "", embodiment, "embodiment average", score)
-        for task, score in (("average", c.average), ("average without Go1", c.average_without)):
+        for k, (task, score) in enumerate(
+            (("average", c.average), ("average without Go1", c.average_without))
+        ):
             if score is not None:
-                line(c.label, "", "", task, score)
+                coverage = _coverage(c, without=k == 1)
+                line(c.label, "", "", f"{task} ({coverage})" if coverage else task, score)
     return atomic_write(path, buf.getvalue())
 
 
