@@ -351,7 +351,8 @@ def test_tello_flight_controller_matches_its_plain_numpy_form_bit_for_bit():
         expected, yaw = _reference_flight_controller(env), env._yaw_ref
         env._after_substep()
         # Bit-equal where numpy's BLAS fuses the same multiply-adds as the controller (the
-        # machines this was measured on); within an ulp where its kernels differ (seen on one).
+        # machines this was measured on); within 1e-13 relative where its kernels differ (one
+        # machine differed in the last bit at step 9).
         np.testing.assert_allclose(env.data.ctrl[rotors], expected, rtol=1e-13, atol=1e-15)
         assert env._yaw_ref == yaw + env._command[1] * env.model.opt.timestep
     env.close()
