@@ -63,3 +63,13 @@ def config_diff(found: dict, wanted: dict) -> list[str]:
     return [
         f"{k}: {found.get(k)!r} there, {v!r} now" for k, v in wanted.items() if found.get(k) != v
     ]
+
+
+def portable_path(path: str | os.PathLike) -> str:
+    """``path`` relative to the working directory when it lies inside it (``assets/act_cpu``),
+    else as given: what a board row or report names, the same on every clone of the project."""
+    p = Path(path)
+    try:
+        return p.resolve().relative_to(Path.cwd().resolve()).as_posix()
+    except ValueError:
+        return str(path)

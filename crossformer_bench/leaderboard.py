@@ -18,7 +18,7 @@ from typing import Any
 from crossformer_bench.evaluation.protocol import PROTOCOLS, SCORE_RANGE
 from crossformer_bench.evaluation.results import TaskResult
 from crossformer_bench.evaluation.runner import RunConfig
-from crossformer_bench.fileio import atomic_write
+from crossformer_bench.fileio import atomic_write, portable_path
 from crossformer_bench.spec import ENVS, SUCCESS, EnvSpec
 
 # The protocols whose runs may be submitted (not the tuning protocol).
@@ -62,7 +62,7 @@ def submission_rows(
             {
                 "submission": submission,
                 "policy": config.policy,
-                "checkpoint": config.checkpoint or "",
+                "checkpoint": portable_path(config.checkpoint) if config.checkpoint else "",
                 "env_id": r.spec.id,
                 "protocol": config.protocol,
                 "metric": r.spec.metric,
@@ -371,9 +371,14 @@ def add(
 
 
 def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[dict[str, Any]]:
-    """One entry per submission: its per-embodiment averages (pooled over trials) and the overall
-    average (the mean of the embodiment scores, as the paper reports), best first."""
+    """One entry per submission: its per-embodiment averages (pooled over trials), the overall
+    average (the mean of the embodiment scores, as the paper reports) and how many of the paper's
+    rows it covers. Submissions over all the paper's rows rank first, best first; a partial one
+    ranks after them (more rows first, then by average), since its mean does not compare."""
     from crossformer_bench.evaluation.results import embodiment_averages, overall_average
+    from crossformer_bench.spec import paper_env_specs
+
+    paper_ids = {s.id for s in paper_env_specs()}
 
     by_sub: dict[str, list[dict]] = {}
     for r in rows:
@@ -389,11 +394,26 @@ def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[
                 "policy": sub[0]["policy"],
                 "protocol": sub[0]["protocol"],
                 "tasks": len(sub),
+                "paper_rows": len(paper_ids & {r["env_id"] for r in sub}),
+                "paper_total": len(paper_ids),
                 "overall": overall_average(results).score,
                 "embodiments": {e: a.score for e, a in embodiment_averages(results).items()},
             }
         )
-    return sorted(out, key=lambda s: -s["overall"])
+    return sorted(out, key=lambda s: (-s["paper_rows"], -s["overall"]))
+
+
+def _score_cell(value: float) -> str:
+    """Three decimals, never '-0.000' (a score a hair below zero from the Go1 metric's rounding)."""
+    return f"{round(value, 3) + 0.0:.3f}"
+
+
+def _average_cell(entry: Mapping[str, Any]) -> str:
+    """The overall average, marked 'K of N paper rows' when the submission covers only part."""
+    cell = _score_cell(entry["overall"])
+    if entry["paper_rows"] < entry["paper_total"]:
+        cell += f" ({entry['paper_rows']} of {entry['paper_total']} paper rows)"
+    return cell
 
 
 def render_board(rows: Sequence[dict], fmt: str = "md", envs: Mapping[str, EnvSpec] = ENVS) -> str:
@@ -406,8 +426,8 @@ def render_board(rows: Sequence[dict], fmt: str = "md", envs: Mapping[str, EnvSp
     head = ["rank", "submission", "policy", "protocol", "tasks", "average", *present]
     body = [
         [str(i), s["submission"], s["policy"], s["protocol"], str(s["tasks"]),
-         f"{s['overall']:.3f}", *(f"{s['embodiments'][e]:.3f}" if e in s["embodiments"] else ""
-                                  for e in present)]
+         _average_cell(s), *(_score_cell(s["embodiments"][e]) if e in s["embodiments"] else ""
+                             for e in present)]
         for i, s in enumerate(table, start=1)
     ]  # fmt: skip
     if fmt == "csv":

@@ -52,11 +52,34 @@ def test_add_appends_and_show_ranks_by_overall_average(tmp_path, board):
     lines = md.splitlines()
     assert lines[0].startswith("| rank | submission | policy | protocol | tasks | average |")
     assert "WidowX" in lines[0] and "ALOHA" in lines[0]
-    assert lines[2].startswith("| 1 | a | scripted | paper | 2 | 0.625 |")
+    assert lines[2].startswith("| 1 | a | scripted | paper | 2 | 0.625 (2 of 13 paper rows) |")
     # b: WidowX 0 and ALOHA 0.1, the mean of the embodiment scores
-    assert lines[3].startswith("| 2 | b | random | paper | 2 | 0.050 | 0.000 |")
+    assert lines[3].startswith("| 2 | b | random | paper | 2 | 0.050 (2 of 13 paper rows) | 0.000")
     csv_text = render_board(rows, "csv")
-    assert csv_text.splitlines()[1].startswith("1,a,scripted,paper,2,0.625")
+    assert csv_text.splitlines()[1].startswith("1,a,scripted,paper,2,0.625 (2 of 13 paper rows)")
+
+
+def test_show_ranks_a_full_submission_above_a_partial_one_with_a_higher_mean():
+    from crossformer_bench.spec import paper_env_specs
+
+    def row(sub, env, score):
+        return dict(submission=sub, policy="p", protocol="paper", env_id=env, trials=10,
+                    score=score)  # fmt: skip
+
+    rows = [row("full", s.id, 0.1) for s in paper_env_specs()]
+    rows += [row("part", SPOON, 1.0), row("two", UNCAP, 1.0), row("two", CARROT, 0.5)]
+    lines = render_board(rows).splitlines()[2:]
+    assert [line.split(" | ")[1] for line in lines] == ["full", "two", "part"]
+    assert lines[0].split(" | ")[5] == "0.100"
+    assert lines[2].split(" | ")[5] == "1.000 (1 of 13 paper rows)"
+
+
+def test_show_never_prints_a_negative_zero():
+    from crossformer_bench.leaderboard import _score_cell
+
+    assert _score_cell(-1e-7) == "0.000"
+    assert _score_cell(-0.0004) == "0.000"
+    assert _score_cell(-0.002) == "-0.002"
 
 
 HOSTILE = {
@@ -152,3 +175,19 @@ def test_two_checkpoints_of_one_policy_are_two_entries_and_one_checkpoint_is_one
     again = _row("again", "crossformer", checkpoint="assets/single_robot_nav")
     with pytest.raises(SubmissionError, match="of checkpoint 'assets/single_robot_nav'"):
         add(_file(tmp_path, again, name="again.csv"), board)
+
+
+def test_a_submission_names_a_checkpoint_inside_the_project_by_its_relative_path(
+    tmp_path, monkeypatch
+):
+    from crossformer_bench.evaluation.results import TaskResult
+    from crossformer_bench.evaluation.runner import RunConfig
+    from crossformer_bench.leaderboard import submission_rows
+    from crossformer_bench.spec import ENVS
+
+    monkeypatch.chdir(tmp_path)
+    result = TaskResult(ENVS[UNCAP], 2, 0.5, None, 0, 0, 0)
+    inside = RunConfig("act", "paper", checkpoint=str(tmp_path / "assets" / "act_cpu"))
+    outside = RunConfig("act", "paper", checkpoint="/elsewhere/act_cpu")
+    assert submission_rows([result], inside, "s")[0]["checkpoint"] == "assets/act_cpu"
+    assert submission_rows([result], outside, "s")[0]["checkpoint"] == "/elsewhere/act_cpu"

@@ -335,7 +335,7 @@ def _reference_flight_controller(env) -> np.ndarray:
     return np.clip(tello.MIXER_INV @ np.r_[thrust, torque], 0.0, tello.MAX_THRUST)
 
 
-def test_tello_flight_controller_matches_its_plain_numpy_form_bit_for_bit():
+def test_tello_flight_controller_matches_its_plain_numpy_form_to_rounding():
     env = gym.make("CrossFormer/Tello-Cornering-v0", image_size=8).unwrapped
     env.reset(seed=0)
     rng = np.random.default_rng(0)

@@ -23,7 +23,7 @@ from typing import Any
 
 from crossformer_bench.evaluation.protocol import get_protocol
 from crossformer_bench.evaluation.runner import RunConfig
-from crossformer_bench.fileio import atomic_write
+from crossformer_bench.fileio import atomic_write, portable_path
 from crossformer_bench.spec import (
     EXCLUDED_FROM_BEST_PRIOR_AVERAGE,
     NORMALIZED_REWARD,
@@ -174,7 +174,7 @@ def render_markdown(
         f"# {config.policy}: {proto.name} protocol",
         "",
         f"Policy `{config.policy}`"
-        + (f", checkpoint `{config.checkpoint}`" if config.checkpoint else "")
+        + (f", checkpoint `{portable_path(config.checkpoint)}`" if config.checkpoint else "")
         + (f"; navigation localised by the {config.localizer}" if config.localizer else "")
         + f"; protocol `{proto.name}` ({proto.description}); image size {config.image_size}; "
         f"crossformer-bench {config.benchmark_version}.",
