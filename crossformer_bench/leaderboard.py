@@ -19,7 +19,7 @@ from crossformer_bench.evaluation.protocol import PROTOCOLS, SCORE_RANGE
 from crossformer_bench.evaluation.results import TaskResult
 from crossformer_bench.evaluation.runner import RunConfig
 from crossformer_bench.fileio import atomic_write, portable_path
-from crossformer_bench.spec import ENVS, SUCCESS, EnvSpec
+from crossformer_bench.spec import ENVS, SUCCESS, EnvSpec, paper_env_specs
 
 # The protocols whose runs may be submitted (not the tuning protocol).
 BOARD_PROTOCOLS = tuple(name for name, p in PROTOCOLS.items() if p.leaderboard)
@@ -376,7 +376,6 @@ def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[
     rows it covers. Submissions over all the paper's rows rank first, best first; a partial one
     ranks after them (more rows first, then by average), since its mean does not compare."""
     from crossformer_bench.evaluation.results import embodiment_averages, overall_average
-    from crossformer_bench.spec import paper_env_specs
 
     paper_ids = {s.id for s in paper_env_specs()}
 
