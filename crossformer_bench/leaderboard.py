@@ -19,7 +19,7 @@ from crossformer_bench.evaluation.protocol import PROTOCOLS, SCORE_RANGE
 from crossformer_bench.evaluation.results import TaskResult
 from crossformer_bench.evaluation.runner import RunConfig
 from crossformer_bench.fileio import atomic_write, portable_path
-from crossformer_bench.spec import ENVS, SUCCESS, EnvSpec, paper_env_specs
+from crossformer_bench.spec import ENVS, SUCCESS, TOPOLOGICAL_MAP, EnvSpec, paper_coverage
 
 # The protocols whose runs may be submitted (not the tuning protocol).
 BOARD_PROTOCOLS = tuple(name for name, p in PROTOCOLS.items() if p.leaderboard)
@@ -38,9 +38,15 @@ COLUMNS = (
     "image_size",
     "benchmark_version",
     "date",
+    "localizer",
 )
+# Columns a file may leave out (older submissions): a missing one reads as empty.
+OPTIONAL_COLUMNS = ("localizer",)
 # Columns every row of one submission must agree on: a submission is one evaluation run.
-RUN_COLUMNS = ("policy", "checkpoint", "protocol", "image_size", "benchmark_version")
+RUN_COLUMNS = ("policy", "checkpoint", "protocol", "image_size", "benchmark_version", "localizer")
+# Where a navigation row's localisation came from: empty for the ground truth (the default),
+# ``policy`` for the policy's own localizer (``evaluate --localizer policy``).
+LOCALIZERS = ("", "policy")
 MIN_IMAGE_SIZE = 8
 # A success score must be k / trials; 0.005 admits scores rounded to two decimals.
 SUCCESS_TOLERANCE = 0.005
@@ -73,6 +79,7 @@ def submission_rows(
                 "image_size": str(config.image_size),
                 "benchmark_version": config.benchmark_version,
                 "date": date,
+                "localizer": config.localizer or "",
             }
         )
     return rows
@@ -111,7 +118,7 @@ def parse(text: str, source: str, envs: Mapping[str, EnvSpec] = ENVS) -> list[di
     header = reader.fieldnames
     if not header:
         raise SubmissionError(f"{source}:1: empty file; the header must be: {','.join(COLUMNS)}")
-    missing = [c for c in COLUMNS if c not in header]
+    missing = [c for c in COLUMNS if c not in header and c not in OPTIONAL_COLUMNS]
     unknown = [c for c in header if c not in COLUMNS]
     repeated = sorted({c for c in header if header.count(c) > 1})
     header_problems = [
@@ -167,7 +174,7 @@ def _check_row(
 ) -> tuple[dict[str, Any], list[str]]:
     """Type and range checks of one row; returns the typed row and its problems."""
     problems: list[str] = []
-    row: dict[str, Any] = {k: raw[k].strip() for k in COLUMNS}
+    row: dict[str, Any] = {k: (raw.get(k) or "").strip() for k in COLUMNS}
     for col in ("submission", "policy", "env_id", "protocol", "metric", "benchmark_version"):
         if not row[col]:
             problems.append(f"{col} is empty")
@@ -210,8 +217,14 @@ def _check_row(
         )
     if protocol is not None and not protocol.leaderboard:
         problems.append(f"protocol {protocol.name!r} is for tuning and never on the board")
+    if row["localizer"] not in LOCALIZERS:
+        problems.append(
+            f"localizer must be empty (ground truth) or 'policy', got {row['localizer']!r}"
+        )
     if spec is None or protocol is None or problems:
         return row, problems
+    if row["localizer"] and spec.modality != TOPOLOGICAL_MAP:
+        problems.append(f"localizer is for navigation envs only; {spec.id} has none")
 
     if row["metric"] != spec.metric:
         problems.append(f"metric of {spec.id} is {spec.metric!r}, got {row['metric']!r}")
@@ -304,11 +317,11 @@ def read_board(board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) ->
     return parse(text, str(path), envs)
 
 
-def _entry(row: Mapping) -> tuple[str, str, str, str]:
+def _entry(row: Mapping) -> tuple[str, str, str, str, str]:
     """What the board holds once: a policy (with its checkpoint: two checkpoints of one policy,
     such as a CrossFormer and a single-robot baseline, are two entries) on an env under a
-    protocol."""
-    return (row["policy"], row["checkpoint"], row["env_id"], row["protocol"])
+    protocol, localised by the ground truth or by the policy (ViNT's both ways)."""
+    return (row["policy"], row["checkpoint"], row["env_id"], row["protocol"], row["localizer"])
 
 
 def add(
@@ -342,15 +355,17 @@ def add(
         line = row["line"]
         key = _entry(row)
         if key in taken:
-            policy, checkpoint, env_id, protocol = key
+            policy, checkpoint, env_id, protocol, localizer = key
             of = f" of checkpoint {checkpoint!r}" if checkpoint else ""
+            by = f" with localizer {localizer!r}" if localizer else ""
             errors.append(
                 f"{path}:{line}: the board already has policy {policy!r}{of} on {env_id} under "
-                f"protocol {protocol!r} (submission {taken[key]!r})"
+                f"protocol {protocol!r}{by} (submission {taken[key]!r})"
             )
         elif key in seen:
             errors.append(
-                f"{path}:{line}: repeats policy, checkpoint, env and protocol of line {seen[key]}"
+                f"{path}:{line}: repeats policy, checkpoint, env, protocol and localizer of line "
+                f"{seen[key]}"
             )
         if row["submission"] in names:
             errors.append(f"{path}:{line}: submission name {row['submission']!r} is taken")
@@ -377,13 +392,12 @@ def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[
     ranks after them (more rows first, then by average), since its mean does not compare."""
     from crossformer_bench.evaluation.results import embodiment_averages, overall_average
 
-    paper_ids = {s.id for s in paper_env_specs()}
-
     by_sub: dict[str, list[dict]] = {}
     for r in rows:
         by_sub.setdefault(r["submission"], []).append(r)
     out = []
     for name, sub in by_sub.items():
+        paper_rows, paper_total = paper_coverage({r["env_id"] for r in sub})
         results = [
             TaskResult(envs[r["env_id"]], r["trials"], r["score"], None, 0, 0, 0) for r in sub
         ]
@@ -391,10 +405,11 @@ def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[
             {
                 "submission": name,
                 "policy": sub[0]["policy"],
+                "localizer": sub[0].get("localizer", ""),
                 "protocol": sub[0]["protocol"],
                 "tasks": len(sub),
-                "paper_rows": len(paper_ids & {r["env_id"] for r in sub}),
-                "paper_total": len(paper_ids),
+                "paper_rows": paper_rows,
+                "paper_total": paper_total,
                 "overall": overall_average(results).score,
                 "embodiments": {e: a.score for e, a in embodiment_averages(results).items()},
             }
@@ -415,6 +430,11 @@ def _average_cell(entry: Mapping[str, Any]) -> str:
     return cell
 
 
+def _policy_cell(entry: Mapping[str, Any]) -> str:
+    """The policy, marked where it navigated by its own localizer rather than the ground truth."""
+    return entry["policy"] + (" (own localizer)" if entry["localizer"] else "")
+
+
 def render_board(rows: Sequence[dict], fmt: str = "md", envs: Mapping[str, EnvSpec] = ENVS) -> str:
     """The standings as a markdown table or CSV (embodiment columns in the spec's order)."""
     if fmt not in ("md", "csv"):
@@ -424,7 +444,7 @@ def render_board(rows: Sequence[dict], fmt: str = "md", envs: Mapping[str, EnvSp
     present = [e for e in embodiments if any(e in s["embodiments"] for s in table)]
     head = ["rank", "submission", "policy", "protocol", "tasks", "average", *present]
     body = [
-        [str(i), s["submission"], s["policy"], s["protocol"], str(s["tasks"]),
+        [str(i), s["submission"], _policy_cell(s), s["protocol"], str(s["tasks"]),
          _average_cell(s), *(_score_cell(s["embodiments"][e]) if e in s["embodiments"] else ""
                              for e in present)]
         for i, s in enumerate(table, start=1)

@@ -6,6 +6,7 @@ else lists heads, observation keys or env ids by hand.
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass
 from types import MappingProxyType
 
@@ -454,6 +455,13 @@ def env_families() -> dict[str, list[str]]:
 def paper_env_specs() -> list[EnvSpec]:
     """The rows of the paper's evaluation table (built or not), in table order."""
     return [s for s in ENVS.values() if s.evaluated and not s.beside_paper]
+
+
+def paper_coverage(env_ids: Collection[str], exclude: Collection[str] = ()) -> tuple[int, int]:
+    """How many of the paper's rows (outside embodiments ``exclude``) ``env_ids`` holds, and how
+    many there are: an average over part of the table does not compare with a full one."""
+    rows = [s for s in paper_env_specs() if s.embodiment not in exclude]
+    return sum(s.id in env_ids for s in rows), len(rows)
 
 
 # Named suites of evaluated rows: the paper's table, the rows added beside it, both, and each

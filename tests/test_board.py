@@ -21,7 +21,7 @@ def _row(sub="a", policy="scripted", env=SPOON, score="0.75", trials="12", **kw)
     cells = dict(
         submission=sub, policy=policy, checkpoint="", env_id=env, protocol="paper",
         metric="success", trials=trials, score=score, ci_low="", ci_high="", image_size="128",
-        benchmark_version="0.1.0", date="2026-12-16",
+        benchmark_version="0.1.0", date="2026-12-16", localizer="",
     ) | kw  # fmt: skip
     return ",".join(cells[c] for c in COLUMNS)
 
@@ -57,6 +57,18 @@ def test_add_appends_and_show_ranks_by_overall_average(tmp_path, board):
     assert lines[3].startswith("| 2 | b | random | paper | 2 | 0.050 (2 of 13 paper rows) | 0.000")
     csv_text = render_board(rows, "csv")
     assert csv_text.splitlines()[1].startswith("1,a,scripted,paper,2,0.625 (2 of 13 paper rows)")
+
+
+def test_a_policy_localised_run_is_its_own_entry(tmp_path, board):
+    """ViNT with ground truth and with its own localizer: two entries, each refused twice."""
+    nav = dict(policy="vint", checkpoint="assets/vint_cpu", env="CrossFormer/LoCoBot-Cornering-v0",
+               trials="2", score="0.5", metric="subgoal_fraction")  # fmt: skip
+    add(_file(tmp_path, _row("truth", **nav), name="t.csv"), board)
+    add(_file(tmp_path, _row("own", localizer="policy", **nav), name="o.csv"), board)
+    assert [r["localizer"] for r in read_board(board)][-2:] == ["", "policy"]
+    with pytest.raises(SubmissionError, match="with localizer 'policy'"):
+        add(_file(tmp_path, _row("again", localizer="policy", **nav), name="a.csv"), board)
+    assert "vint (own localizer)" in render_board(read_board(board))
 
 
 def test_show_ranks_a_full_submission_above_a_partial_one_with_a_higher_mean():

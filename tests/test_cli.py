@@ -123,7 +123,7 @@ def test_a_dev_protocol_run_writes_no_submission(monkeypatch, tmp_path):
 
 def test_leaderboard_validate_command(tmp_path):
     good = tmp_path / "good.csv"
-    row = "s,random,,CrossFormer/WidowX-SpoonOnCloth-v0,paper,success,12,0,,,128,0.1.0,2025-01-31"
+    row = "s,random,,CrossFormer/WidowX-SpoonOnCloth-v0,paper,success,12,0,,,128,0.1.0,2025-01-31,"
     good.write_text(",".join(leaderboard.COLUMNS) + "\n" + row + "\n")
     bad = tmp_path / "bad.csv"
     bad.write_text(good.read_text().replace(",12,", ",11,"))

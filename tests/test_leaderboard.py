@@ -11,7 +11,7 @@ from crossformer_bench.spec import ENVS
 
 SPOON, GO1 = "CrossFormer/WidowX-SpoonOnCloth-v0", "CrossFormer/Go1-Walk-v0"
 HEADER = ",".join(COLUMNS)
-GOOD = f"sub,scripted,,{SPOON},paper,success,12,0.75,,,128,0.1.0,2025-01-31"
+GOOD = f"sub,scripted,,{SPOON},paper,success,12,0.75,,,128,0.1.0,2025-01-31,"
 # Same submission, another env, but a different image size: not one run.
 OTHER_RUN = GOOD.replace(SPOON, "CrossFormer/WidowX-CarrotOnPlate-v0").replace(",128,", ",64,")
 SCHEMA = Path(__file__).parents[1] / "leaderboard" / "SCHEMA.md"
@@ -82,6 +82,8 @@ def test_schema_example_validates(tmp_path):
         ([GOOD + ",extra"], HEADER, r":2: row has a different number of fields"),
         ([GOOD, OTHER_RUN], HEADER, r":3: image_size differ from line 2 of the same submission"),
         ([], HEADER, r"sub.csv: no rows"),
+        ([GOOD + "policy"], HEADER, r":2: localizer is for navigation envs only"),
+        ([GOOD + "vint"], HEADER, r":2: localizer must be empty \(ground truth\) .* got 'vint'"),
     ],
 )
 def test_malformed_submissions_are_refused(tmp_path, rows, header, problem):
@@ -90,8 +92,17 @@ def test_malformed_submissions_are_refused(tmp_path, rows, header, problem):
         validate(path)
 
 
+def test_a_file_without_the_optional_localizer_column_reads_as_ground_truth(tmp_path):
+    header = ",".join(c for c in COLUMNS if c != "localizer")
+    rows = validate(_write(tmp_path, GOOD.removesuffix(","), header=header))
+    assert rows[0]["localizer"] == ""
+    nav = GOOD.replace(SPOON, "CrossFormer/LoCoBot-Cornering-v0").replace(",12,", ",2,")
+    nav = nav.replace(",success,", ",subgoal_fraction,")
+    assert validate(_write(tmp_path, nav + "policy"))[0]["localizer"] == "policy"
+
+
 def test_extended_rows_need_a_consistent_interval(tmp_path):
-    row = f"sub,p,,{SPOON},extended,success,80,0.75,{{}},{{}},128,0.1.0,2025-01-31"
+    row = f"sub,p,,{SPOON},extended,success,80,0.75,{{}},{{}},128,0.1.0,2025-01-31,"
     with pytest.raises(SubmissionError, match="ci_low and ci_high are required"):
         validate(_write(tmp_path, row.format("", "")))
     with pytest.raises(SubmissionError, match="ci_low <= score <= ci_high"):

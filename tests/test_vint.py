@@ -51,6 +51,27 @@ def test_shapes_and_the_nav_head_only():
         model.predict(batch, heads=["bimanual"])
 
 
+def test_one_context_against_many_goals_equals_the_context_repeated():
+    """The localizer encodes its frames once for all the map's nodes; that must score as if
+    each node had its own copy of the context."""
+    torch.manual_seed(0)
+    model = ViNTModel(get_config("tiny")).eval()
+    one = _batch(model, b=1)
+    goals = torch.randint(0, 256, (5, *one["task"][FUTURE].shape[1:]), dtype=torch.uint8)
+    obs = one["observation"]
+    repeated = {
+        "observation": {
+            "image_nav": obs["image_nav"].expand(5, *obs["image_nav"].shape[1:]),
+            "timestep_pad_mask": obs["timestep_pad_mask"].expand(5, -1),
+            "pad_mask_dict": {"image_nav": obs["pad_mask_dict"]["image_nav"].expand(5, -1)},
+        }
+    }
+    with torch.no_grad():
+        once, each = model.distance(one, goals), model.distance(repeated, goals)
+    assert once.shape == (5,)
+    torch.testing.assert_close(once, each, rtol=1e-5, atol=1e-5)
+
+
 def test_padded_context_frames_do_not_matter():
     torch.manual_seed(0)
     model = ViNTModel(get_config("tiny")).eval()

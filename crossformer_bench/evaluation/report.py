@@ -72,15 +72,6 @@ class Column:
     average: Score | None
     average_without: Score | None  # without spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE
 
-    def missing(self, exclude: Sequence[str] = ()) -> list[str]:
-        """The paper's rows (outside embodiments ``exclude``) this column holds no episode of:
-        an average without them covers part of the table only."""
-        return [
-            s.id
-            for s in spec.paper_env_specs()
-            if s.id not in self.rows and s.embodiment not in exclude
-        ]
-
 
 def _read_run(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """A run folder's ``run.json`` and its complete episode records, read only."""
@@ -234,9 +225,8 @@ def _coverage(column: Column, without: bool) -> str:
     """'K of N rows' when ``column`` lacks some of the paper rows its overall average (or, with
     ``without``, the average without the Go1) is over; empty when it holds them all."""
     exclude = spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE if without else ()
-    n = sum(s.embodiment not in exclude for s in spec.paper_env_specs())
-    missing = len(column.missing(exclude))
-    return f"{n - missing} of {n} rows" if missing else ""
+    held, n = spec.paper_coverage(column.rows, exclude)
+    return f"{held} of {n} rows" if held < n else ""
 
 
 def _average_cell(column: Column, without: bool) -> str:

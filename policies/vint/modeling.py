@@ -82,8 +82,15 @@ class ViNTModel(nn.Module):
         return {HEAD: self.action_head(out).view(-1, 1, self.chunk, self.action_dim)}
 
     def distance(self, batch: dict, goals: torch.Tensor) -> torch.Tensor:
-        """Predicted steps (B,) from the context's last frame to the goal images (B, H, W, 3)."""
-        out = self._readout(self.context(batch), image_floats(goals))
+        """Predicted steps (N,) from the context's last frame to the goal images (N, H, W, 3).
+
+        A context of batch 1 is encoded once and scored against all N goals (the localizer's
+        case: one robot's frames against the map's nodes); otherwise the batch is N."""
+        ctx = self.context(batch)
+        n = goals.shape[0]
+        if ctx[0].shape[0] == 1 and n != 1:
+            ctx = tuple(t.expand(n, *t.shape[1:]) for t in ctx)
+        out = self._readout(ctx, image_floats(goals))
         return self.distance_head(out)[:, 0] * self.config.max_distance
 
     def forward(self, batch: dict, all_groups: bool = False) -> tuple[torch.Tensor, dict]:

@@ -44,18 +44,17 @@ class ViNTLocalizer:
 
     @torch.no_grad()
     def distances(self, nodes: np.ndarray) -> np.ndarray:
-        """Predicted steps from the frames seen so far to each node image (N, H, W, 3)."""
+        """Predicted steps from the frames seen so far to each node image (N, H, W, 3); the
+        context is encoded once for all N."""
         frames = list(self._frames)
         w = self.model.config.window
         pad = w - len(frames)
         context = np.stack([frames[0]] * pad + frames)
-        n = len(nodes)
-        mask = torch.tensor([[i >= pad for i in range(w)]] * n)
         batch = {
             "observation": {
-                VIEW: torch.from_numpy(context)[None].expand(n, *context.shape),
-                "timestep_pad_mask": mask,
-                "pad_mask_dict": {VIEW: torch.ones(n, w, dtype=torch.bool)},
+                VIEW: torch.from_numpy(context)[None],
+                "timestep_pad_mask": torch.tensor([[i >= pad for i in range(w)]]),
+                "pad_mask_dict": {VIEW: torch.ones(1, w, dtype=torch.bool)},
             }
         }
         device = next(self.model.parameters()).device
