@@ -105,7 +105,9 @@ class FrankaFlipPotEnv(FrankaTabletopEnv):
         self._tipped_ever = False
 
     def pot_axis(self) -> np.ndarray:
-        return self.body_rot("pot").as_matrix()[:, 2]
+        """The pot's axis in the world, read off MuJoCo's rotation matrix (a ``Rotation`` built
+        each step cost about 6% of the control step)."""
+        return self.data.xmat[self.model.body("pot").id].reshape(3, 3)[:, 2].copy()
 
     def _evaluate(self) -> Evaluation:
         up = float(self.pot_axis()[2])
