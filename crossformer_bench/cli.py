@@ -6,7 +6,7 @@ import inspect
 import json
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
@@ -512,12 +512,21 @@ def train_cmd(
         Path | None,
         typer.Option(help="Start from this checkpoint's weights (same config), new optimizer."),
     ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="Override a model config field, KEY=VALUE (repeatable; VALUE read as JSON, "
+            "else as text), e.g. --set encoder.tokens=grid --set layers=3.",
+        ),
+    ] = None,
 ) -> None:
     """Train a learned policy on a data mixture (shared trainer; see README, "Training")."""
     from crossformer_bench.data.format import DatasetError
     from crossformer_bench.training import TrainConfig, train
 
     try:
+        overrides = tuple(_config_override(item) for item in set_ or ())
         cfg = TrainConfig(
             out=str(out),
             data=str(data),
@@ -536,6 +545,7 @@ def train_cmd(
             device=device,
             max_minutes=max_minutes,
             init_from=None if init_from is None else str(init_from),
+            model_overrides=overrides,
         )
         run = train(cfg, resume=resume)
     except (ValueError, FileExistsError, FileNotFoundError, DatasetError) as e:
@@ -544,6 +554,17 @@ def train_cmd(
     console.print(
         f"Wrote {run}/: best/ (the checkpoint), last/, metrics.csv, learning_curve.png, tb/"
     )
+
+
+def _config_override(item: str) -> tuple[str, Any]:
+    """``KEY=VALUE`` of ``train --set``: VALUE as JSON where it parses, else as text."""
+    key, sep, text = item.partition("=")
+    if not sep or not key:
+        raise ValueError(f"--set {item!r}: want KEY=VALUE, e.g. encoder.tokens=grid")
+    try:
+        return key, json.loads(text)
+    except json.JSONDecodeError:
+        return key, text
 
 
 @app.command("export")

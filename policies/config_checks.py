@@ -5,7 +5,7 @@ missing, and building a named config with overrides. Errors name the config clas
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import fields, replace
+from dataclasses import fields, is_dataclass, replace
 from typing import Any
 
 from crossformer_bench import spec
@@ -91,14 +91,28 @@ def check_fields(cls: type, what: str, d: Any) -> None:
 
 
 def named_config(configs: Mapping[str, Callable[[], Any]], what: str, name: str, **overrides):
-    """A fresh config ``name`` of ``configs`` with ``overrides``; an unknown name or field lists
-    the valid ones."""
+    """A fresh config ``name`` of ``configs`` with ``overrides``; ``outer.inner`` overrides a field
+    of a nested config (``encoder.tokens``). An unknown name or field lists the valid ones."""
     try:
         base = configs[name]()
     except KeyError:
         raise ValueError(f"unknown {what} config {name!r}; valid: {', '.join(configs)}") from None
     valid = {f.name for f in fields(base)}
-    unknown = sorted(set(overrides) - valid)
+    nested: dict[str, dict[str, Any]] = {}
+    for key in [k for k in overrides if "." in k]:
+        outer, inner = key.split(".", 1)
+        nested.setdefault(outer, {})[inner] = overrides.pop(key)
+    unknown = sorted((set(overrides) | set(nested)) - valid)
     if unknown:
         raise ValueError(f"unknown {what} config fields {unknown}; valid: {sorted(valid)}")
+    for outer, inner in nested.items():
+        sub = getattr(base, outer)
+        names = {f.name for f in fields(sub)} if is_dataclass(sub) else set()
+        bad = sorted(set(inner) - names)
+        if bad:
+            raise ValueError(
+                f"unknown {what} config fields {[f'{outer}.{k}' for k in bad]}; valid: "
+                f"{sorted(f'{outer}.{n}' for n in names)}"
+            )
+        overrides[outer] = replace(sub, **inner)
     return replace(base, **overrides)

@@ -47,6 +47,10 @@ TINY = {
         + ["--config", "tiny", "--hidden", "4"],
         "per-scalar MLP (4)",
     ),
+    "image_tokens.py": (
+        ["--data", "{data}", "--episodes", "2", "--steps", "2", "--config", "tiny"],
+        "mean R^2 of the TCP motion",
+    ),
     "remote_latency.py": (["--calls", "3", "--image-size", "16"], "remote / in process"),
     "soak.py": (
         ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],

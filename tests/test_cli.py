@@ -226,6 +226,23 @@ def test_evaluate_refuses_another_image_size_than_the_checkpoint(tmp_path):
     assert result.exit_code != 0 and "trained at 16 px" in result.output
 
 
+def test_train_set_overrides_a_nested_config_field_and_names_a_bad_one(tmp_path):
+    from crossformer_bench.cli import _config_override
+    from crossformer_bench.policies.crossformer.configuration import get_config
+
+    assert _config_override("encoder.tokens=grid") == ("encoder.tokens", "grid")
+    assert _config_override("layers=3") == ("layers", 3)
+    cfg = get_config("small", **dict([_config_override("encoder.tokens=grid")]))
+    assert cfg.encoder.tokens == "grid" and get_config("small").encoder.tokens == "projected"
+    with pytest.raises(ValueError, match=r"encoder\.token'\]"):
+        get_config("small", **{"encoder.token": "grid"})
+    out = str(tmp_path / "r")
+    for bad, match in (("layers", "KEY=VALUE"), ("encoder.tokens=patches", "tokens")):
+        result = _run("train", "--data", str(tmp_path), "--out", out, "--set", bad)
+        assert result.exit_code != 0 and match in result.output, result.output
+        assert "Traceback" not in result.output
+
+
 def test_train_reports_bad_input_without_a_traceback(tmp_path):
     result = _run("train", "--data", str(tmp_path), "--out", str(tmp_path / "run"))
     assert result.exit_code != 0 and "no dataset" in result.output.lower()

@@ -22,6 +22,7 @@ from crossformer_bench.policies.crossformer.attention import (
 )
 from crossformer_bench.policies.crossformer.configuration import (
     CrossFormerConfig,
+    EncoderConfig,
     get_config,
     readout_group,
 )
@@ -30,7 +31,7 @@ from crossformer_bench.policies.crossformer.modeling import (
     example_batch,
     parameter_count,
 )
-from crossformer_bench.policies.crossformer.tokenizers import ProprioTokenizer
+from crossformer_bench.policies.crossformer.tokenizers import ImageTokenizer, ProprioTokenizer
 from crossformer_bench.policies.language import LanguageEncoder
 
 EMBODIMENTS = ("WidowX", "LoCoBot", "ALOHA", "Go1")
@@ -188,6 +189,28 @@ def test_each_proprio_scalar_has_its_own_token(hidden):
     assert (same[0] - same[1]).abs().max() > 1e-3
     line = tok(torch.full((1, 5), 1.0)) + tok(torch.full((1, 5), -1.0)) - 2 * tok(torch.zeros(1, 5))
     assert (line.abs().max() > 1e-3) == bool(hidden)
+
+
+def test_projected_tokens_shape_and_legacy_configs():
+    """Projected tokens: as many as the map's cells, each moved by a change in any one cell of
+    the image (``bench/image_tokens.py`` measures what they buy); a checkpoint's config from
+    before the field reads as the grid tokens it was built with."""
+    torch.manual_seed(0)
+    cfg = EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4, tokens="projected")
+    enc = ImageTokenizer(cfg, 6, 24, None, (32 // cfg.stride) ** 2)
+    x = torch.rand(5, 6, 32, 32)
+    base = enc(x)
+    assert base.shape == (5, 16, 24)
+    y = x.clone()
+    y[:, :, :8, :8] = 0.0  # the image's first cell
+    assert ((enc(y) - base).abs().amax(dim=(0, 2)) > 1e-4).all()
+    with pytest.raises(ValueError, match="cell count"):
+        ImageTokenizer(cfg, 3, 24, None)
+    with pytest.raises(ValueError, match="tokens"):
+        EncoderConfig(tokens="patches")
+    legacy = {k: v for k, v in cfg.to_dict().items() if k not in EncoderConfig.ADDED}
+    assert EncoderConfig.from_dict(legacy, "CrossFormer").tokens == "grid"
+    assert get_config("cpu").encoder.tokens == "projected"
 
 
 def test_tiny_model_overfits_a_tiny_dataset():

@@ -52,8 +52,8 @@ class ACTModel(nn.Module):
         self.cvae = _encoder(c, c.cvae_layers)
         self.posterior = nn.Linear(c.hidden, 2 * c.latent_dim)
         # Policy: image tokens of every camera (one shared backbone), joints and latent tokens.
-        self.backbone = ImageTokenizer(c.encoder, 3, c.hidden, None)
         n_img = c.tokens_per_image
+        self.backbone = ImageTokenizer(c.encoder, 3, c.hidden, None, n_img)
         self.image_pos = nn.Parameter(torch.randn(1, len(CAMERAS), n_img, c.hidden) * 0.02)
         self.joints = nn.Linear(joints, c.hidden)
         self.latent = nn.Linear(c.latent_dim, c.hidden)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, replace
 from types import MappingProxyType
-from typing import Any
+from typing import Any, ClassVar
 
 from crossformer_bench import spec
 from crossformer_bench.policies.config_checks import (
@@ -67,12 +67,23 @@ DEFAULT_EXECUTION = MappingProxyType(
 )
 
 
+# How an image's feature map becomes tokens. ``grid``: a token per cell of the map, as the paper's
+# ResNet tokens. ``projected``: the map, reduced to ``projected_channels`` by a 1x1 conv, is
+# flattened and linearly projected to as many tokens, so every token sees the whole layout. With
+# ``grid`` a readout's attention starts out as a mean over cells and must learn where to look
+# before it can tell where the object is relative to the gripper: fitting 20 WidowX episodes
+# for 600 steps (``bench/image_tokens.py``), the TCP's motion reached R^2 0.11 with grid tokens
+# and 0.60 with projected ones.
+IMAGE_TOKENS = ("grid", "projected")
+
+
 @dataclass(frozen=True)
 class EncoderConfig:
-    """A ResNet-style conv image encoder: a stem, then stages of residual blocks.
+    """A ResNet-style conv image encoder: a stem, then stages of residual blocks, then tokens.
 
     ``bottleneck`` blocks expand each stage's width 4x (ResNet-26/50 style); basic blocks keep it.
-    The output feature map (image_size / stride) is flattened into tokens.
+    The output feature map (image_size / stride) becomes (image_size / stride)^2 tokens as
+    ``tokens`` says (``IMAGE_TOKENS``).
     """
 
     widths: tuple[int, ...] = (32, 64, 128)
@@ -82,6 +93,11 @@ class EncoderConfig:
     stem_kernel: int = 3
     stem_pool: bool = True
     groups: int = 8  # GroupNorm groups
+    tokens: str = "grid"
+    projected_channels: int = 16
+
+    # Fields added after checkpoints were shipped, and the value those checkpoints were built with.
+    ADDED: ClassVar[dict[str, Any]] = {"tokens": "grid", "projected_channels": 16}
 
     def __post_init__(self):
         if len(self.widths) != len(self.blocks) or not self.widths:
@@ -94,6 +110,12 @@ class EncoderConfig:
                 raise ValueError(
                     f"EncoderConfig: width {w} is not divisible by groups {self.groups}"
                 )
+        if self.tokens not in IMAGE_TOKENS:
+            raise ValueError(f"EncoderConfig.tokens = {self.tokens!r}: one of {IMAGE_TOKENS}")
+        if not isinstance(self.projected_channels, int) or self.projected_channels < 1:
+            raise ValueError(
+                f"EncoderConfig.projected_channels = {self.projected_channels!r}: must be >= 1"
+            )
 
     @property
     def stride(self) -> int:
@@ -109,8 +131,11 @@ class EncoderConfig:
 
     @classmethod
     def from_dict(cls, d: Any, owner: str) -> EncoderConfig:
-        """Rebuild an encoder config (``owner`` names the model config holding it)."""
+        """Rebuild an encoder config (``owner`` names the model config holding it); a field
+        added since (``ADDED``) takes the value older checkpoints were built with."""
         names = {f.name for f in fields(cls)}
+        if isinstance(d, dict):
+            d = {**{k: v for k, v in cls.ADDED.items() if k not in d}, **d}
         if not isinstance(d, dict) or set(d) != names:
             raise ValueError(f"{owner} config: encoder must have exactly {sorted(names)}")
         return cls(**{**d, "widths": tuple(d["widths"]), "blocks": tuple(d["blocks"])})
@@ -211,9 +236,11 @@ def _paper() -> CrossFormerConfig:
 
 
 def _cpu() -> CrossFormerConfig:
-    """Sized for this project's 2-core CPU (see README, "CPU config"): 64 px, 16 tokens an image,
-    ALOHA's readouts at the last step only (measured in ``bench/train_speed.py``)."""
-    return CrossFormerConfig(name="cpu", readout_steps={"bimanual": 1})
+    """Sized for this project's 2-core CPU (see README, "CPU config"): 64 px, 16 projected tokens
+    an image, ALOHA's readouts at the last step only (measured in ``bench/train_speed.py``)."""
+    return CrossFormerConfig(
+        name="cpu", readout_steps={"bimanual": 1}, encoder=EncoderConfig(tokens="projected")
+    )
 
 
 def _tiny() -> CrossFormerConfig:

@@ -74,7 +74,7 @@ class CrossFormerModel(nn.Module):
         for view in VIEWS.values():
             if view.encoder not in encoders:
                 encoders[view.encoder] = ImageTokenizer(
-                    c.encoder, 6 if view.goal else 3, d, LANGUAGE_DIM if view.film else None
+                    c.encoder, 6 if view.goal else 3, d, LANGUAGE_DIM if view.film else None, n_img
                 )
         self.image_encoders = nn.ModuleDict(encoders)
         self.proprio_tokenizers = nn.ModuleDict(

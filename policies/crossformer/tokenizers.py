@@ -69,10 +69,20 @@ class ImageTokenizer(nn.Module):
     """Images (N, C, H, W) in [0, 1] -> tokens (N, (H/s)*(W/s), token_dim).
 
     ``in_channels`` is 6 where the goal image is stacked on the observation, 3 otherwise;
-    ``cond_dim`` turns FiLM on (conditioned on the language embedding).
+    ``cond_dim`` turns FiLM on (conditioned on the language embedding). ``cfg.tokens`` says how
+    the feature map becomes tokens: a token per cell (``grid``) or a linear projection of the
+    whole (reduced) map to as many tokens (``projected``, which needs ``cells``, the map's
+    (H/s)*(W/s)).
     """
 
-    def __init__(self, cfg: EncoderConfig, in_channels: int, token_dim: int, cond_dim: int | None):
+    def __init__(
+        self,
+        cfg: EncoderConfig,
+        in_channels: int,
+        token_dim: int,
+        cond_dim: int | None,
+        cells: int | None = None,
+    ):
         super().__init__()
         self.stem = nn.Sequential(
             nn.Conv2d(
@@ -90,12 +100,22 @@ class ImageTokenizer(nn.Module):
                 blocks.append(block)
                 c = block.out_channels
         self.blocks = nn.ModuleList(blocks)
-        self.proj = nn.Linear(c, token_dim)
+        self.projected = cfg.tokens == "projected"
+        if self.projected:
+            if not cells:
+                raise ValueError("ImageTokenizer: projected tokens need the map's cell count")
+            self.cells, self.token_dim = cells, token_dim
+            self.reduce = nn.Conv2d(c, cfg.projected_channels, 1)
+            self.proj = nn.Linear(cfg.projected_channels * cells, cells * token_dim)
+        else:
+            self.proj = nn.Linear(c, token_dim)
 
     def forward(self, images: torch.Tensor, cond: torch.Tensor | None = None) -> torch.Tensor:
         x = self.stem((images - 0.5) / 0.25)
         for block in self.blocks:
             x = block(x, cond)
+        if self.projected:
+            return self.proj(self.reduce(x).flatten(1)).view(len(x), self.cells, self.token_dim)
         return self.proj(x.flatten(2).transpose(1, 2))
 
 

@@ -32,8 +32,9 @@ class ViNTModel(nn.Module):
         super().__init__()
         self.config = c = config
         self.chunk, self.action_dim = spec.HEADS[HEAD].chunk, spec.HEADS[HEAD].action_dim
-        self.obs_encoder = ImageTokenizer(c.encoder, 3, c.token_dim, None)
-        self.goal_encoder = ImageTokenizer(c.encoder, 6, c.token_dim, None)
+        cells = (c.image_size // c.encoder.stride) ** 2
+        self.obs_encoder = ImageTokenizer(c.encoder, 3, c.token_dim, None, cells)
+        self.goal_encoder = ImageTokenizer(c.encoder, 6, c.token_dim, None, cells)
         self.pos = nn.Parameter(torch.randn(1, c.window + 1, c.token_dim) * 0.02)
         layer = nn.TransformerEncoderLayer(
             c.token_dim, c.attention_heads, c.mlp_dim, c.dropout, batch_first=True, norm_first=True
