@@ -75,7 +75,7 @@ def main() -> None:
     args = p.parse_args()
     roots, mixture = _mixture_roots(args.data, f"single:{args.dataset}")
     windows = TrainingWindows(roots, mixture, window=args.window, seed=0, split="train")
-    indices = [i for i, (_, ep, _) in enumerate(windows._index) if ep < args.episodes]
+    indices = [i for i in range(len(windows)) if windows.episode_of(i) < args.episodes]
     language = LanguageEncoder()
     language.embed(_instructions(roots))
     print(f"{args.dataset}: {len(indices)} windows of {args.episodes} episodes")

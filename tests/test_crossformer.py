@@ -197,7 +197,7 @@ def test_projected_tokens_shape_and_legacy_configs():
     before the field reads as the grid tokens it was built with."""
     torch.manual_seed(0)
     cfg = EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4, tokens="projected")
-    enc = ImageTokenizer(cfg, 6, 24, None, (32 // cfg.stride) ** 2)
+    enc = ImageTokenizer(cfg, 6, 24, None, cfg.cells(32))
     x = torch.rand(5, 6, 32, 32)
     base = enc(x)
     assert base.shape == (5, 16, 24)

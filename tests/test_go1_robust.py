@@ -153,14 +153,12 @@ def test_the_digest_covers_the_pushes_and_the_shipped_reference_applies(env, mon
     the shipped one matches the row as it is: seed 0's curve is used, not rolled out again, on a
     machine that reproduces the expert's first steps bit for bit; on one that does not (another
     CPU or MuJoCo build), the curve is never used and the reference is rolled out instead."""
-    import base64
     import json
 
     from crossformer_bench.envs.go1.reference import (
         REFERENCE_FILE,
-        SELF_CHECK_STEPS,
         _load_shipped,
-        expert_rollout,
+        reproduces_here,
     )
 
     env.reset(seed=0)
@@ -171,11 +169,7 @@ def test_the_digest_covers_the_pushes_and_the_shipped_reference_applies(env, mon
     env.reset(seed=0)
     expert_dir = Go1WalkRobustEnv.expert_dir
     entry = json.loads((expert_dir / REFERENCE_FILE).read_text())["seeds"]["0"]
-    curve = np.frombuffer(base64.b64decode(entry["cumulative_f64_b64"]), "<f8").tolist()
-    here = expert_rollout(0, SELF_CHECK_STEPS, expert_dir, Go1WalkRobustEnv)
-    reproduced = (
-        here["start_digest"] == entry["start_digest"] and here["curve"] == curve[:SELF_CHECK_STEPS]
-    )
+    reproduced = reproduces_here(0, entry, expert_dir, Go1WalkRobustEnv)
     shipped = _load_shipped(expert_dir, Go1WalkRobustEnv)
     used = shipped.get(env.state_digest(), {}).get("curve", ())
     assert len(used) == (30000 if reproduced else 0)

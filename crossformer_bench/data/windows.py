@@ -176,6 +176,10 @@ class TrainingWindows(Dataset):
         """The action head of frame ``index``'s embodiment."""
         return self.sources[self._index[index][0]].embodiment.head
 
+    def episode_of(self, index: int) -> int:
+        """Which episode (of its dataset's split) frame ``index`` belongs to."""
+        return self._index[index][1]
+
     def _group(self, si: int, ei: int):
         """The episode's HDF5 group, its file opened (and the group looked up) once a process."""
         if os.getpid() != self._pid:  # a DataLoader worker: h5py handles do not survive a fork

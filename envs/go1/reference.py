@@ -123,6 +123,20 @@ _cache: OrderedDict[tuple[str, str], ExpertReference] = OrderedDict()
 _shipped: dict[Path, dict] = {}
 
 
+def shipped_curve(entry: dict) -> list[float]:
+    """A shipped seed entry's cumulative reward curve, decoded."""
+    return np.frombuffer(base64.b64decode(entry["cumulative_f64_b64"]), "<f8").tolist()
+
+
+def reproduces_here(seed: int, entry: dict, directory: Path, env_cls) -> bool:
+    """Whether this machine reproduces the shipped entry's first steps bit for bit: its curve
+    holds only where it does (BLAS kernels and MuJoCo builds differ), else it is rolled out."""
+    check = expert_rollout(seed, SELF_CHECK_STEPS, directory, env_cls)
+    return check["start_digest"] == entry["start_digest"] and (
+        check["curve"] == shipped_curve(entry)[:SELF_CHECK_STEPS]
+    )
+
+
 def _load_shipped(directory: Path = EXPERT_DIR, env_cls=None) -> dict:
     """Shipped entries of ``directory`` by start digest; empty (with a warning) when they do not
     apply to ``env_cls`` (default: the flat row's env)."""
@@ -155,13 +169,8 @@ def _load_shipped(directory: Path = EXPERT_DIR, env_cls=None) -> dict:
     for seed, entry in data["seeds"].items():
         curve = ()
         if "cumulative_f64_b64" in entry:
-            curve = np.frombuffer(base64.b64decode(entry["cumulative_f64_b64"]), "<f8").tolist()
-            # Bit-exact only where this machine reproduces the expert's floats (BLAS kernels,
-            # MuJoCo builds differ): check the first steps, else roll out here instead.
-            check = expert_rollout(int(seed), SELF_CHECK_STEPS, directory, env_cls)
-            if check["start_digest"] != entry["start_digest"] or (
-                check["curve"] != curve[:SELF_CHECK_STEPS]
-            ):
+            curve = shipped_curve(entry)
+            if not reproduces_here(int(seed), entry, directory, env_cls):
                 warnings.warn(
                     f"ignoring the curve of seed {seed} in {path}: this machine does not reproduce "
                     "it bit for bit; the expert's reference is rolled out here instead",

@@ -83,7 +83,7 @@ class ACTConfig:
 
     @property
     def tokens_per_image(self) -> int:
-        return (self.image_size // self.encoder.stride) ** 2
+        return self.encoder.cells(self.image_size)
 
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}

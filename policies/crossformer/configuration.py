@@ -122,6 +122,10 @@ class EncoderConfig:
         """Total downsampling: the stem's stride 2 (x2 with the pool), then 2 per later stage."""
         return 2 * (2 if self.stem_pool else 1) * 2 ** (len(self.widths) - 1)
 
+    def cells(self, image_size: int) -> int:
+        """How many cells (and so tokens) the feature map of an ``image_size`` image has."""
+        return (image_size // self.stride) ** 2
+
     @property
     def out_channels(self) -> int:
         return self.widths[-1] * (4 if self.bottleneck else 1)
@@ -199,7 +203,7 @@ class CrossFormerConfig:
 
     @property
     def tokens_per_image(self) -> int:
-        return (self.image_size // self.encoder.stride) ** 2
+        return self.encoder.cells(self.image_size)
 
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}

@@ -32,7 +32,7 @@ class ViNTModel(nn.Module):
         super().__init__()
         self.config = c = config
         self.chunk, self.action_dim = spec.HEADS[HEAD].chunk, spec.HEADS[HEAD].action_dim
-        cells = (c.image_size // c.encoder.stride) ** 2
+        cells = c.encoder.cells(c.image_size)
         self.obs_encoder = ImageTokenizer(c.encoder, 3, c.token_dim, None, cells)
         self.goal_encoder = ImageTokenizer(c.encoder, 6, c.token_dim, None, cells)
         self.pos = nn.Parameter(torch.randn(1, c.window + 1, c.token_dim) * 0.02)
