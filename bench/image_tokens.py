@@ -26,7 +26,7 @@ from crossformer_bench.policies.crossformer.configuration import IMAGE_TOKENS, g
 from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
 from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.training.batching import to_model_batch
-from crossformer_bench.training.trainer import _instructions, _mixture_roots
+from crossformer_bench.training.trainer import dataset_instructions, mixture_roots
 
 
 def fit(windows, indices, language, config, steps: int, seed: int = 0):
@@ -73,11 +73,11 @@ def main() -> None:
     p.add_argument("--window", type=int, default=1)
     p.add_argument("--config", default="small")
     args = p.parse_args()
-    roots, mixture = _mixture_roots(args.data, f"single:{args.dataset}")
+    roots, mixture = mixture_roots(args.data, f"single:{args.dataset}")
     windows = TrainingWindows(roots, mixture, window=args.window, seed=0, split="train")
     indices = [i for i in range(len(windows)) if windows.episode_of(i) < args.episodes]
     language = LanguageEncoder()
-    language.embed(_instructions(roots))
+    language.embed(dataset_instructions(roots))
     print(f"{args.dataset}: {len(indices)} windows of {args.episodes} episodes")
     base = get_config(args.config, window=args.window)
     curves = {}

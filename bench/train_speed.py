@@ -29,7 +29,7 @@ from crossformer_bench.training.batching import (
     TrainingBatches,
     to_model_batch,
 )
-from crossformer_bench.training.trainer import _instructions
+from crossformer_bench.training.trainer import dataset_instructions
 
 
 def measure(windows, language, config, layout, steps, batch, workers, warmup=3) -> float:
@@ -72,7 +72,7 @@ def main() -> None:
     config = get_learned("crossformer").get_config(args.config)
     windows = TrainingWindows(roots, mixture, window=config.window, verify=False)
     language = LanguageEncoder()
-    language.embed(_instructions(roots))
+    language.embed(dataset_instructions(roots))
     print(f"config {args.config}, {len(roots)} datasets, batch {args.batch}, {args.steps} steps")
     rates = {}
     for workers in args.workers:

@@ -158,7 +158,9 @@ def pick_device(name: str) -> torch.device:
     return torch.device(name)
 
 
-def _mixture_roots(data: str, mixture_name: str):
+def mixture_roots(data: str, mixture_name: str):
+    """The datasets under `data` that `mixture_name` names, and the mixture (renormalised over
+    those present, with a note, when some are missing)."""
     roots = dataset_roots(Path(data))
     if not roots:
         raise DatasetError(
@@ -173,7 +175,7 @@ def _mixture_roots(data: str, mixture_name: str):
     return {n: roots[n] for n in mixture.weights}, mixture
 
 
-def _instructions(roots: dict[str, Path]) -> list[str]:
+def dataset_instructions(roots: dict[str, Path]) -> list[str]:
     """Every instruction of the datasets' episodes (each dataset's manifest lists them)."""
     import h5py
 
@@ -350,7 +352,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     device = pick_device(cfg.device)
     model_cfg = learned.get_config(cfg.config, **dict(cfg.model_overrides))
     model = learned.build_model(model_cfg).to(device)
-    roots, mixture = _mixture_roots(cfg.data, cfg.mixture)
+    roots, mixture = mixture_roots(cfg.data, cfg.mixture)
     headless = [n for n in roots if DATASETS[n].head not in model_cfg.heads]
     if headless:
         raise ValueError(
@@ -374,7 +376,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     lang_cache = out / "language.safetensors"
     if lang_cache.exists():
         language = LanguageEncoder.load(lang_cache)
-    language.embed(_instructions(roots))
+    language.embed(dataset_instructions(roots))
     out.mkdir(parents=True, exist_ok=True)
     language.save(lang_cache)
 
