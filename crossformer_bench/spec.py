@@ -97,6 +97,18 @@ EMBODIMENTS: MappingProxyType[str, EmbodimentSpec] = MappingProxyType(
     }
 )
 
+
+def head_inputs(heads: Collection[str]) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The camera keys and the proprio keys (in ``IMAGE_KEYS`` / ``PROPRIO_DIMS`` order) that some
+    embodiment controlled through one of ``heads`` reads: what a model of those heads needs."""
+    used = [e for e in EMBODIMENTS.values() if e.head in heads]
+    cameras = {c for e in used for c in e.cameras}
+    proprio = {e.proprio for e in used if e.proprio}
+    return tuple(k for k in IMAGE_KEYS if k in cameras), tuple(
+        k for k in PROPRIO_DIMS if k in proprio
+    )
+
+
 # Task modalities and metrics.
 LANGUAGE = "language"
 GOAL_IMAGE = "goal_image"

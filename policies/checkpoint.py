@@ -115,7 +115,8 @@ def export_checkpoint(
         raise ValueError(f"unknown weight dtype {dtype!r}; valid: {', '.join(WEIGHT_DTYPES)}")
     ckpt = load_checkpoint(src)
     target = WEIGHT_DTYPES[dtype]
-    state = {k: v.to(target) if v.is_floating_point() else v for k, v in ckpt.state_dict.items()}
+    model_config, weights, dropped = trained_part(ckpt)
+    state = {k: v.to(target) if v.is_floating_point() else v for k, v in weights.items()}
     drop = {
         "format",
         "format_version",
@@ -131,17 +132,62 @@ def export_checkpoint(
     extra = {k: v for k, v in ckpt.meta.items() if k not in drop}
     extra |= {
         "weights_dtype": dtype,
-        "exported_from": {"path": str(src), "sha256": ckpt.meta["model_sha256"]},
+        # A re-exported checkpoint keeps the run it first came from.
+        "exported_from": ckpt.meta.get("exported_from")
+        or {"path": str(src), "sha256": ckpt.meta["model_sha256"]},
     }
+    if dropped:  # recorded by module (e.g. image_encoders.nav), with their size
+        extra["dropped_untrained"] = {
+            "modules": sorted({".".join(k.split(".")[:2]) for k in dropped}),
+            "parameters": sum(ckpt.state_dict[k].numel() for k in dropped),
+        }
     return save_checkpoint(
         dst,
         policy=ckpt.meta["policy"],
-        model_config=ckpt.model_config,
+        model_config=model_config,
         state_dict=state,
         stats=ckpt.stats,
         language=ckpt.language,
         extra=extra,
     )
+
+
+def trained_part(ckpt: Checkpoint) -> tuple[dict[str, Any], dict[str, torch.Tensor], list[str]]:
+    """The checkpoint's model config and weights without what its training never reached, and the
+    dropped tensors' names: the heads none of its datasets is controlled through (with their
+    readouts, execution and the tokenizers only their embodiments read), and any tensor the
+    policy's model no longer builds for the heads left. Nothing the kept heads compute changes:
+    no head attends to another's readouts, and padded inputs are never attended to."""
+    from crossformer_bench.data.datasets import DATASETS
+    from crossformer_bench.policies import POLICIES
+
+    config = dict(ckpt.model_config)
+    trained = {DATASETS[d].head for d in ckpt.meta.get("datasets", ()) if d in DATASETS}
+    heads = config.get("heads")
+    if isinstance(heads, list) and trained and trained < set(heads):
+        config["heads"] = [h for h in heads if h in trained]
+        for key in ("readout_steps", "execution"):
+            if isinstance(config.get(key), dict):
+                config[key] = {h: v for h, v in config[key].items() if h in trained}
+    factory = POLICIES.get(ckpt.meta["policy"])
+    if not hasattr(factory, "model_class"):
+        return ckpt.model_config, ckpt.state_dict, []
+    try:
+        model = factory.model_class(factory.config_class.from_dict(config))
+    except (TypeError, ValueError) as e:
+        raise CheckpointError(f"{ckpt.path}/{CONFIG_FILE}: bad model config ({e})") from None
+    own = model.state_dict()
+    missing = sorted(set(own) - set(ckpt.state_dict))
+    shapes = [
+        k for k, v in own.items() if k in ckpt.state_dict and ckpt.state_dict[k].shape != v.shape
+    ]
+    if missing or shapes:
+        raise CheckpointError(
+            f"{ckpt.path / MODEL_FILE}: weights do not fit the model of {CONFIG_FILE} "
+            f"(missing {missing[:5]}, shapes {shapes[:5]})"
+        )
+    dropped = sorted(set(ckpt.state_dict) - set(own))
+    return config, {k: ckpt.state_dict[k] for k in own}, dropped
 
 
 def read_meta(path: str | os.PathLike, policy: str | None = None) -> dict[str, Any]:

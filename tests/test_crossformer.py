@@ -289,7 +289,7 @@ def test_an_exported_half_precision_checkpoint_acts_as_the_original(model, tmp_p
     assert half.meta["exported_from"]["sha256"] == load_checkpoint(src).meta["model_sha256"]
     src_size = (src / "model.safetensors").stat().st_size
     assert (dst / "model.safetensors").stat().st_size < 0.55 * src_size
-    copy = CrossFormerModel(model.config).eval()
+    copy = CrossFormerModel(CrossFormerConfig.from_dict(half.model_config)).eval()
     load_weights(copy, half)
     assert all(p.dtype == torch.float32 for p in copy.parameters())
     batch = example_batch(model.config, "WidowX", 2)
@@ -298,6 +298,30 @@ def test_an_exported_half_precision_checkpoint_acts_as_the_original(model, tmp_p
     assert torch.allclose(a, b, atol=1e-2) and not torch.equal(a, b)
     with pytest.raises(ValueError, match="unknown weight dtype"):
         export_checkpoint(src, tmp_path / "bad", "int8")
+
+
+def test_export_drops_the_heads_and_tokenizers_its_data_never_trained(model, tmp_path):
+    """Trained on WidowX data alone (``_save``'s stats), the export keeps the single-arm head
+    and the workspace encoder only, and acts exactly as the whole model does."""
+    from crossformer_bench.policies.checkpoint import export_checkpoint, load_weights
+
+    dst = export_checkpoint(_save(model, tmp_path / "ckpt"), tmp_path / "arm", "float32")
+    arm = load_checkpoint(dst)
+    assert arm.meta["heads"] == ["single_arm"] and set(arm.model_config["execution"]) == {
+        "single_arm"
+    }
+    dropped = arm.meta["dropped_untrained"]
+    assert {"image_encoders.nav", "action_heads.bimanual"} <= set(dropped["modules"])
+    small = CrossFormerModel(CrossFormerConfig.from_dict(arm.model_config)).eval()
+    load_weights(small, arm)
+    assert set(small.image_encoders) == {"workspace"} and not small.proprio_tokenizers
+    assert parameter_count(small) + dropped["parameters"] == parameter_count(model)
+    batch = example_batch(model.config, "WidowX", 2)
+    with torch.no_grad():
+        assert torch.equal(model.predict(batch)["single_arm"], small.predict(batch)["single_arm"])
+    aloha = example_batch(model.config, "ALOHA", 2)
+    with pytest.raises(ValueError, match="no tokenizer for them"):
+        small.predict(aloha, heads=["single_arm"])
 
 
 @pytest.mark.parametrize(

@@ -93,11 +93,15 @@ def test_resume_continues_and_refuses_another_run(run):
         train(run)
     with pytest.raises(ValueError, match="different run"):
         train(replace(run, lr=1e-3, steps=25), resume=True)
+    with (out / "metrics.csv").open("a") as f:  # what a run killed after its last checkpoint logged
+        f.write("23,99.0,train,loss,123\n")
     train(replace(run, steps=25), resume=True)
     state = json.loads((out / "last/state.json").read_text())
     assert state["step"] == 25
-    steps = [int(r["step"]) for r in csv.DictReader((out / "metrics.csv").open())]
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    steps = [int(r["step"]) for r in rows]
     assert max(steps) == 25 and steps.count(25) > 0
+    assert steps == sorted(steps) and "123" not in {r["value"] for r in rows}
 
 
 def test_batches_depend_on_seed_and_step_only_and_per_head_batches_hold_one_head(data):

@@ -227,18 +227,24 @@ def _load_state(path: Path, model, optimizer, scheduler) -> dict:
 
 # -- logging ------------------------------------------------------------------------------------
 class _Log:
-    """metrics.csv (long format) and TensorBoard, both appended as the run goes."""
+    """metrics.csv (long format) and TensorBoard, both appended as the run goes.
 
-    def __init__(self, out: Path):
+    A run resumed at ``step`` first drops what the stopped run logged after its last checkpoint
+    (it is logged again, and would otherwise appear twice in the curves): metrics.csv's rows
+    past ``step`` (``truncate_metrics``) and TensorBoard's events (``purge_step``)."""
+
+    def __init__(self, out: Path, step: int = 0):
         from torch.utils.tensorboard import SummaryWriter
 
         self.path = out / METRICS_FILE
         new = not self.path.exists()
+        if not new and step:
+            truncate_metrics(self.path, step)
         self.file = self.path.open("a", newline="")
         self.csv = csv.writer(self.file)
         if new:
             self.csv.writerow(["step", "wall_s", "split", "metric", "value"])
-        self.tb = SummaryWriter(str(out / "tb"))
+        self.tb = SummaryWriter(str(out / "tb"), purge_step=step + 1 if step else None)
 
     def write(self, step: int, wall: float, split: str, metrics: dict[str, float]) -> None:
         for k, v in metrics.items():
@@ -249,6 +255,16 @@ class _Log:
     def close(self) -> None:
         self.file.close()
         self.tb.close()
+
+
+def truncate_metrics(path: Path, step: int) -> int:
+    """Drop the rows of metrics.csv at ``path`` logged past ``step``, in place (atomically);
+    return how many went."""
+    lines = path.read_text().splitlines(keepends=True)
+    keep = lines[:1] + [line for line in lines[1:] if int(line.split(",", 1)[0]) <= step]
+    if len(keep) < len(lines):
+        atomic_write(path, "".join(keep))
+    return len(lines) - len(keep)
 
 
 def plot_learning_curve(out: Path) -> Path:
@@ -432,8 +448,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         collate_fn=collate_windows,
     )
     val_batches = [to_model_batch(b, language, device) for b in val_loader]
-    log = _Log(out)
     start_step, wall0, t0 = state["step"], state["wall_s"], time.perf_counter()
+    log = _Log(out, start_step)
     last_save = time.perf_counter()
     meta_extra = {
         "policy_config": cfg.config,

@@ -15,7 +15,6 @@ import torch
 from crossformer_bench import spec
 from crossformer_bench.policies.aligned.configuration import SHARED_HEAD
 from crossformer_bench.policies.crossformer.configuration import (
-    PROPRIO_GROUPS,
     VIEWS,
     readout_group,
 )
@@ -71,7 +70,7 @@ class AlignedModel(CrossFormerModel):
             return {}
         merged = merge_views(batch)
         obs = merged["observation"]
-        keys = [k for k in (SLOT, *PROPRIO_GROUPS) if k in obs]
+        keys = [k for k in (SLOT, *self.proprio_keys) if k in obs]
         if not all_groups:
             keys = [k for k in keys if bool(obs["pad_mask_dict"][k].any())]
         out = self.transformer(*self.tokenize(merged, keys, [SHARED_HEAD]))

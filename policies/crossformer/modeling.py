@@ -70,22 +70,30 @@ class CrossFormerModel(nn.Module):
         self.config = c = config
         d, w = c.token_dim, c.window
         n_img = c.tokens_per_image
+        # Only the views and proprio that an embodiment of the model's heads reads get a
+        # tokenizer: a single-arm model carries no wrist, navigation or proprio weights.
+        self.views, self.proprio_keys = spec.head_inputs(c.heads)
         encoders = {}
-        for view in VIEWS.values():
+        for view in (VIEWS[k] for k in self.views):
             if view.encoder not in encoders:
                 encoders[view.encoder] = ImageTokenizer(
                     c.encoder, 6 if view.goal else 3, d, LANGUAGE_DIM if view.film else None, n_img
                 )
         self.image_encoders = nn.ModuleDict(encoders)
         self.proprio_tokenizers = nn.ModuleDict(
-            {k: ProprioTokenizer(spec.PROPRIO_DIMS[k], d, c.proprio_hidden) for k in PROPRIO_GROUPS}
+            {
+                k: ProprioTokenizer(spec.PROPRIO_DIMS[k], d, c.proprio_hidden)
+                for k in self.proprio_keys
+            }
         )
         self.language_proj = nn.Linear(LANGUAGE_DIM, d)
         pos = {LANGUAGE_GROUP: nn.Parameter(torch.randn(1, d) * 0.02)}
-        for view in VIEWS.values():
-            pos[view.group] = nn.Parameter(torch.randn(w, n_img, d) * 0.02)
-        for key, group in PROPRIO_GROUPS.items():
-            pos[group] = nn.Parameter(torch.randn(w, spec.PROPRIO_DIMS[key], d) * 0.02)
+        for key in self.views:
+            pos[VIEWS[key].group] = nn.Parameter(torch.randn(w, n_img, d) * 0.02)
+        for key in self.proprio_keys:
+            pos[PROPRIO_GROUPS[key]] = nn.Parameter(
+                torch.randn(w, spec.PROPRIO_DIMS[key], d) * 0.02
+            )
         for head in c.heads:
             # A readout token is its learned (group, timestep, index) embedding, as in Octo.
             shape = (c.readouts_of(head), spec.HEADS[head].chunk, d)
@@ -102,12 +110,25 @@ class CrossFormerModel(nn.Module):
     # -- tokens -------------------------------------------------------------------------------
     def active(self, batch: dict, all_groups: bool) -> tuple[list[str], list[str]]:
         """The observation keys and heads whose groups enter the context for ``batch``."""
-        obs, masks = batch["observation"], batch["observation"]["pad_mask_dict"]
-        keys = [k for k in (*VIEWS, *PROPRIO_GROUPS) if k in obs]
+        masks = batch["observation"]["pad_mask_dict"]
+        keys = self.input_keys(batch)
         if all_groups:
             return keys, list(self.config.heads)
         heads = batch_heads(batch, tuple(self.config.heads), None)
         return [k for k in keys if bool(masks[k].any())], heads
+
+    def input_keys(self, batch: dict) -> list[str]:
+        """The batch's views and proprio that the model reads; one it has no tokenizer for is an
+        error where it holds data (only padding of another head's embodiment may be there)."""
+        obs, masks = batch["observation"], batch["observation"]["pad_mask_dict"]
+        built = (*self.views, *self.proprio_keys)
+        unread = [k for k in (*VIEWS, *PROPRIO_GROUPS) if k in obs and k not in built]
+        if any(bool(masks[k].any()) for k in unread):
+            raise ValueError(
+                f"the batch holds {unread}, which no embodiment of the model's heads "
+                f"{tuple(self.config.heads)} reads (the model has no tokenizer for them)"
+            )
+        return [k for k in built if k in obs]
 
     def tokenize(
         self, batch: dict, keys: list[str], heads: list[str]
