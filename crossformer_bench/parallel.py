@@ -19,6 +19,10 @@ BACKENDS = ("process", "ray")
 # a task that raises is never rerun: its error is the run's.
 RAY_MAX_RETRIES = 3
 RAY_OBJECT_STORE_BYTES = 256 * 1024**2
+# A local Ray runs its task workers at this niceness, not Ray's default 15: they are the run's
+# work, and at 15 they yield the cores to everything else on the machine (Ray's own processes
+# among them), which the process pool's workers, at 0, do not (docs/RAY.md, measured).
+RAY_LOCAL_WORKER_NICENESS = 0
 
 
 class RayUnavailable(RuntimeError):
@@ -99,7 +103,7 @@ def run_in_ray(
     Ray is the one already initialised in this process if any (left as it is), else the cluster
     at ``address`` (default the ``RAY_ADDRESS`` environment variable; disconnected from after the
     call, never stopped), else a local one started for the call (``workers`` CPUs, a small object
-    store, no dashboard) and shut down after it.
+    store, no dashboard, workers at ``RAY_LOCAL_WORKER_NICENESS``) and shut down after it.
     ``fn`` and the jobs must be importable where the tasks run. A task whose worker dies is rerun
     by Ray (``RAY_MAX_RETRIES``); one that raises re-raises its own exception here. When the
     caller stops early, a job raises or the user presses Ctrl-C, the tasks still running are
@@ -158,6 +162,7 @@ def _connect(ray, workers: int, address: str | None) -> bool:
             num_cpus=workers,
             object_store_memory=RAY_OBJECT_STORE_BYTES,
             include_dashboard=False,
+            _system_config={"worker_niceness": RAY_LOCAL_WORKER_NICENESS},
             **quiet,
         )
         return True

@@ -82,8 +82,9 @@ def test_ray_generation_writes_the_pool_shards_byte_for_byte(tmp_path):
     assert (tmp_path / "ray" / MANIFEST).exists() and not ray.is_initialized()
 
 
-def _dies_once(job: tuple[int, str]) -> tuple[int, int]:
-    """Test job: job 1's first attempt kills its worker process, as a crash or an OOM kill would."""
+def _dies_once(job: tuple[int, str]) -> tuple[int, int, int]:
+    """Test job: job 1's first attempt kills its worker process, as a crash or an OOM kill would;
+    the others return their index, their torch threads and their niceness."""
     index, folder = job
     marker = Path(folder) / f"attempt_{index}"
     if index == 1 and not marker.exists():
@@ -91,7 +92,7 @@ def _dies_once(job: tuple[int, str]) -> tuple[int, int]:
         os._exit(1)
     import torch
 
-    return index, torch.get_num_threads()
+    return index, torch.get_num_threads(), os.nice(0)
 
 
 @pytest.fixture
@@ -106,9 +107,11 @@ def test_a_killed_ray_worker_is_retried_and_each_result_recorded_once(importable
     jobs = [(i, str(tmp_path)) for i in range(5)]
     results = _timed("run_in_ray, one worker killed", list, run_in_ray(_dies_once, jobs, 2))
     assert (tmp_path / "attempt_1").exists()  # the first attempt did die
-    assert sorted(i for i, _ in results) == [0, 1, 2, 3, 4]
+    assert sorted(i for i, _, _ in results) == [0, 1, 2, 3, 4]
     # each worker's torch threads: this machine's cores shared by its 2 Ray CPUs, as the pool does
-    assert {threads for _, threads in results} == {max(1, (os.cpu_count() or 1) // 2)}
+    assert {threads for _, threads, _ in results} == {max(1, (os.cpu_count() or 1) // 2)}
+    # and its priority: the pool's (Ray would nice its task workers to 15)
+    assert {nice for _, _, nice in results} == {os.nice(0)}
     assert not ray.is_initialized()
 
 
