@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -176,18 +176,9 @@ def trained_part(ckpt: Checkpoint) -> tuple[dict[str, Any], dict[str, torch.Tens
         model = factory.model_class(factory.config_class.from_dict(config))
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"{ckpt.path}/{CONFIG_FILE}: bad model config ({e})") from None
-    own = model.state_dict()
-    missing = sorted(set(own) - set(ckpt.state_dict))
-    shapes = [
-        k for k, v in own.items() if k in ckpt.state_dict and ckpt.state_dict[k].shape != v.shape
-    ]
-    if missing or shapes:
-        raise CheckpointError(
-            f"{ckpt.path / MODEL_FILE}: weights do not fit the model of {CONFIG_FILE} "
-            f"(missing {missing[:5]}, shapes {shapes[:5]})"
-        )
-    dropped = sorted(set(ckpt.state_dict) - set(own))
-    return config, {k: ckpt.state_dict[k] for k in own}, dropped
+    kept = {k: v for k, v in ckpt.state_dict.items() if k in model.state_dict()}
+    load_weights(model, replace(ckpt, state_dict=kept))  # a missing or reshaped tensor: an error
+    return config, kept, sorted(set(ckpt.state_dict) - set(kept))
 
 
 def read_meta(path: str | os.PathLike, policy: str | None = None) -> dict[str, Any]:

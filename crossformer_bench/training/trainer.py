@@ -257,14 +257,12 @@ class _Log:
         self.tb.close()
 
 
-def truncate_metrics(path: Path, step: int) -> int:
-    """Drop the rows of metrics.csv at ``path`` logged past ``step``, in place (atomically);
-    return how many went."""
+def truncate_metrics(path: Path, step: int) -> None:
+    """Drop the rows of metrics.csv at ``path`` logged past ``step``, in place (atomically)."""
     lines = path.read_text().splitlines(keepends=True)
     keep = lines[:1] + [line for line in lines[1:] if int(line.split(",", 1)[0]) <= step]
     if len(keep) < len(lines):
         atomic_write(path, "".join(keep))
-    return len(lines) - len(keep)
 
 
 def plot_learning_curve(out: Path) -> Path:
