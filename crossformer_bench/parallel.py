@@ -9,6 +9,7 @@ import multiprocessing
 import os
 import signal
 import socket
+import sys
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from itertools import islice
@@ -43,9 +44,16 @@ def _init_worker(threads: int) -> None:
     thread pools (each would otherwise take every core, and ``workers`` of them oversubscribe)."""
     exit_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import torch
+    share_threads(threads)
 
-    torch.set_num_threads(threads)
+
+def share_threads(threads: int) -> None:
+    """Give this process's torch ``threads`` intra-op threads, without importing torch: torch
+    reads ``OMP_NUM_THREADS`` when it is imported, so a worker that never needs it (a scripted
+    policy's) starts without its second of imports."""
+    os.environ["OMP_NUM_THREADS"] = str(threads)
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(threads)
 
 
 def run_in_processes(fn: Callable[[Any], Any], jobs: Sequence[Any], workers: int) -> Iterator[Any]:
@@ -205,8 +213,7 @@ def _init_ray_worker() -> None:
     """Share this node's cores among the Ray tasks it can run at once (one a Ray CPU), as the
     pool shares them among its workers."""
     import ray
-    import torch
 
     node = ray.get_runtime_context().get_node_id()
     slots = next((n["Resources"].get("CPU", 1) for n in ray.nodes() if n["NodeID"] == node), 1)
-    torch.set_num_threads(max(1, (os.cpu_count() or 1) // max(1, int(slots))))
+    share_threads(max(1, (os.cpu_count() or 1) // max(1, int(slots))))

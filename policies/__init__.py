@@ -9,58 +9,66 @@ from __future__ import annotations
 import importlib
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
 
-from crossformer_bench.policies.act.configuration import CONFIGS as ACT_CONFIGS
-from crossformer_bench.policies.act.configuration import get_config as act_config
-from crossformer_bench.policies.act.modeling import ACTModel
-from crossformer_bench.policies.act.policy import ACTPolicy
-from crossformer_bench.policies.aligned.configuration import CONFIGS as ALIGNED_CONFIGS
-from crossformer_bench.policies.aligned.configuration import get_config as aligned_config
-from crossformer_bench.policies.aligned.modeling import AlignedModel
-from crossformer_bench.policies.aligned.policy import AlignedPolicy
 from crossformer_bench.policies.base import ChunkExecutor, Policy, PolicyUnavailable
-from crossformer_bench.policies.blind import MeanActionPolicy, ReplayPolicy
-from crossformer_bench.policies.crossformer.configuration import CONFIGS as CROSSFORMER_CONFIGS
-from crossformer_bench.policies.crossformer.configuration import get_config as crossformer_config
-from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
-from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
-from crossformer_bench.policies.mlp.configuration import CONFIGS as MLP_CONFIGS
-from crossformer_bench.policies.mlp.configuration import get_config as mlp_config
-from crossformer_bench.policies.mlp.modeling import MLPModel
-from crossformer_bench.policies.mlp.policy import MLPPolicy
-from crossformer_bench.policies.random_policy import RandomPolicy
-from crossformer_bench.policies.remote import RemotePolicy
-from crossformer_bench.policies.scripted import ScriptedPolicy
-from crossformer_bench.policies.vint.configuration import CONFIGS as VINT_CONFIGS
-from crossformer_bench.policies.vint.configuration import get_config as vint_config
-from crossformer_bench.policies.vint.modeling import ViNTModel
-from crossformer_bench.policies.vint.policy import ViNTPolicy
 
-POLICIES: dict[str, Callable[..., Policy]] = {
-    "scripted": ScriptedPolicy,
+_PKG = "crossformer_bench.policies"
+
+
+def _import_path(path: str) -> Any:
+    module, _, attr = path.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+class _Lazy(Mapping):
+    """A name -> object mapping whose objects import on first use, so that a process that runs
+    only the scripted or random policies (an evaluation worker, the CLI) never imports torch."""
+
+    def __init__(self, build: Callable[[str], Any], names: Sequence[str]):
+        self._build, self._names, self._done = build, tuple(names), {}
+
+    def __getitem__(self, name: str) -> Any:
+        if name not in self._names:
+            raise KeyError(name)
+        if name not in self._done:
+            self._done[name] = self._build(name)
+        return self._done[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+
+_BUILT_IN = {
+    "scripted": "scripted:ScriptedPolicy",
     # Each env's reference expert (scripted, or the RL expert for Go1): the same policy.
-    "expert": ScriptedPolicy,
-    "random": RandomPolicy,
+    "expert": "scripted:ScriptedPolicy",
+    "random": "random_policy:RandomPolicy",
     # Blind floors: open-loop replay of an expert demo, and the expert's mean action.
-    "replay": ReplayPolicy,
-    "mean-action": MeanActionPolicy,
-    "crossformer": CrossFormerPolicy,
+    "replay": "blind:ReplayPolicy",
+    "mean-action": "blind:MeanActionPolicy",
+    "crossformer": "crossformer.policy:CrossFormerPolicy",
     # A proprio-only MLP: the small BC reference of the Go1 rows, a no-vision floor on ALOHA.
-    "mlp": MLPPolicy,
+    "mlp": "mlp.policy:MLPPolicy",
     # ACT (action chunking with transformers): the best prior method on ALOHA.
-    "act": ACTPolicy,
+    "act": "act.policy:ACTPolicy",
     # A ViNT-like navigation policy: the best prior method on LoCoBot and the Tello.
-    "vint": ViNTPolicy,
+    "vint": "vint.policy:ViNTPolicy",
     # After Yang et al. 2024: navigation and manipulation in one aligned action space.
-    "aligned": AlignedPolicy,
+    "aligned": "aligned.policy:AlignedPolicy",
     # A policy served over a websocket (`crossformer-bench serve`, or an openpi-style server).
-    "remote": RemotePolicy,
+    "remote": "remote:RemotePolicy",
 }
+POLICIES: Mapping[str, Callable[..., Policy]] = _Lazy(
+    lambda name: _import_path(f"{_PKG}.{_BUILT_IN[name]}"), list(_BUILT_IN)
+)
 
 
 @dataclass(frozen=True)
@@ -73,15 +81,23 @@ class LearnedPolicy:
     build_model: Callable[[Any], Any]
 
 
-LEARNED: dict[str, LearnedPolicy] = {
-    "crossformer": LearnedPolicy(
-        "crossformer", tuple(CROSSFORMER_CONFIGS), crossformer_config, CrossFormerModel
-    ),
-    "mlp": LearnedPolicy("mlp", tuple(MLP_CONFIGS), mlp_config, MLPModel),
-    "act": LearnedPolicy("act", tuple(ACT_CONFIGS), act_config, ACTModel),
-    "vint": LearnedPolicy("vint", tuple(VINT_CONFIGS), vint_config, ViNTModel),
-    "aligned": LearnedPolicy("aligned", tuple(ALIGNED_CONFIGS), aligned_config, AlignedModel),
+# Each trainable policy's folder and model class (``configuration.py`` beside ``modeling.py``).
+_TRAINABLE = {
+    "crossformer": "CrossFormerModel",
+    "mlp": "MLPModel",
+    "act": "ACTModel",
+    "vint": "ViNTModel",
+    "aligned": "AlignedModel",
 }
+
+
+def _learned(name: str) -> LearnedPolicy:
+    configuration = importlib.import_module(f"{_PKG}.{name}.configuration")
+    model = _import_path(f"{_PKG}.{name}.modeling:{_TRAINABLE[name]}")
+    return LearnedPolicy(name, tuple(configuration.CONFIGS), configuration.get_config, model)
+
+
+LEARNED: Mapping[str, LearnedPolicy] = _Lazy(_learned, list(_TRAINABLE))
 
 
 # Installed packages register policies under this entry-point group (``name = "pkg.mod:Factory"``).

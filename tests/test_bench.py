@@ -34,7 +34,8 @@ TINY = {
     "policy_latency.py": (["--config", "tiny", "--repeats", "1"], "bimanual"),
     "nav_memorisation.py": (
         ["--root", "{data}/nav", "--steps", "1", "--episodes", "3", "--trials", "2"]
-        + ["--workers", "1", "--config", "tiny", "--image-size", "16"],
+        + ["--workers", "1", "--envs-per-worker", "4", "--config", "tiny", "--image-size", "16"]
+        + ["--skills", "cornering"],
         "memorising the test maps is worth",
     ),
     "reference_bc.py": (

@@ -23,6 +23,16 @@ def napping(seconds: float) -> float:
     return seconds
 
 
+def torch_threads(import_torch: bool) -> tuple[bool, int | None]:
+    """Test job: whether torch was imported before the job asked for it, and its threads."""
+    loaded = "torch" in sys.modules
+    if not import_torch:
+        return loaded, None
+    import torch
+
+    return loaded, torch.get_num_threads()
+
+
 def _children(pid: int) -> list[int]:
     out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
     return [int(p) for p in out.split()]
@@ -43,6 +53,12 @@ def test_stopping_early_ends_the_workers_at_once():
     assert next(results) == 0.1
     results.close()
     assert time.perf_counter() - start < 15
+
+
+def test_workers_share_the_cores_and_import_torch_only_when_a_job_does():
+    assert list(run_in_processes(torch_threads, [False, False], workers=2)) == [(False, None)] * 2
+    threads = {n for _, n in run_in_processes(torch_threads, [True, True], workers=2)}
+    assert threads == {max(1, (os.cpu_count() or 1) // 2)}
 
 
 def test_a_second_run_on_the_same_folder_is_refused_and_a_killed_holder_frees_it(tmp_path):
@@ -75,9 +91,9 @@ def test_a_second_run_on_the_same_folder_is_refused_and_a_killed_holder_frees_it
 
 
 def test_ctrl_c_stops_within_seconds_keeps_finished_episodes_and_resumes(tmp_path):
-    """Two workers on episodes of 6 s or more: Ctrl-C right after the first finishes ends the
-    run at once (not when the running episodes end), keeps what finished, and the rerun fills in
-    the rest."""
+    """Two workers, seed 0 at once and the others 6 s or more: Ctrl-C right after the first
+    finishes ends the run at once (not when the running episodes end), keeps what finished, and
+    the rerun (its resets made quick) fills in the rest."""
     out = tmp_path / "slow"
     script = (
         "import sys; sys.path.insert(0, sys.argv[1])\n"
@@ -111,7 +127,8 @@ def test_ctrl_c_stops_within_seconds_keeps_finished_episodes_and_resumes(tmp_pat
     assert not [p for p in workers if _alive(p)], "a worker outlived the run"
     kept = [json.loads(line) for line in log.read_text().splitlines()]
     assert 1 <= len(kept) < 4 and len({r["seed"] for r in kept}) == len(kept)
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    quick = {**os.environ, "TOY_SLOW_RESET_S": "0"}
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=quick)
     assert done.returncode == 0, done.stderr[-2000:]
     records = [json.loads(line) for line in log.read_text().splitlines()]
     assert sorted(r["seed"] for r in records) == [0, 1, 2, 3]

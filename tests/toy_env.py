@@ -8,6 +8,7 @@ info, ``is_success`` and ``score`` in the step info, and ``make_expert(noise)`` 
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import replace
 
@@ -74,10 +75,12 @@ class ToyReachEnv(gym.Env):
 
 
 class SlowToyReachEnv(ToyReachEnv):
-    """The toy task with a reset that takes ``SLOW_RESET_S`` seconds."""
+    """The toy task with a reset that takes ``SLOW_RESET_S`` seconds (``$TOY_SLOW_RESET_S`` if
+    set) on every seed but 0, so one episode ends at once while the others are still running."""
 
     def reset(self, *, seed=None, options=None):
-        time.sleep(SLOW_RESET_S)
+        if seed != 0:
+            time.sleep(float(os.environ.get("TOY_SLOW_RESET_S", SLOW_RESET_S)))
         return super().reset(seed=seed, options=options)
 
 

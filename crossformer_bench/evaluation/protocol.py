@@ -14,8 +14,6 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from scipy import stats
-
 from crossformer_bench.spec import NORMALIZED_REWARD, SUBGOAL_FRACTION, SUCCESS, EnvSpec
 
 # Every protocol owns a block of this many seeds, so two protocols never share an episode.
@@ -88,6 +86,8 @@ def wilson_interval(successes: int, n: int, confidence: float = 0.95) -> tuple[f
     """Wilson score interval for a binomial proportion: well behaved at 0 and n successes."""
     if n < 1 or not 0 <= successes <= n:
         raise ValueError(f"need 0 <= successes <= n and n >= 1, got {successes}/{n}")
+    from scipy import stats  # imported here: scipy.stats costs a second at start-up
+
     z = float(stats.norm.ppf(0.5 + confidence / 2))
     p = successes / n
     denom = 1 + z**2 / n
@@ -106,6 +106,8 @@ def t_interval(scores: Sequence[float], confidence: float = 0.95) -> tuple[float
         raise ValueError(f"a t-interval needs at least 2 scores, got {n}")
     mean = math.fsum(scores) / n
     sd = math.sqrt(math.fsum((s - mean) ** 2 for s in scores) / (n - 1))
+    from scipy import stats
+
     half = float(stats.t.ppf(0.5 + confidence / 2, n - 1)) * sd / math.sqrt(n)
     return mean - half, mean + half
 
