@@ -24,6 +24,22 @@ def test_list_shows_every_env():
         assert env_id in result.output
 
 
+def test_the_cli_and_a_scripted_evaluation_start_without_torch():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, gymnasium as gym, crossformer_bench.cli\n"
+        "from crossformer_bench.policies import make_policy\n"
+        "env = gym.make('CrossFormer/WidowX-CarrotOnPlate-v0', image_size=8)\n"
+        "make_policy('scripted', env)\n"
+        "print(sorted(m for m in ('torch', 'scipy.stats') if m in sys.modules))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "[]"
+
+
 def test_unknown_policy_lists_the_valid_ones():
     result = _run("evaluate", "--policy", "nope", "--suite", "paper")
     assert result.exit_code != 0
