@@ -176,7 +176,8 @@ def trained_part(ckpt: Checkpoint) -> tuple[dict[str, Any], dict[str, torch.Tens
         model = factory.model_class(factory.config_class.from_dict(config))
     except (TypeError, ValueError) as e:
         raise CheckpointError(f"{ckpt.path}/{CONFIG_FILE}: bad model config ({e})") from None
-    kept = {k: v for k, v in ckpt.state_dict.items() if k in model.state_dict()}
+    own = model.state_dict()
+    kept = {k: v for k, v in ckpt.state_dict.items() if k in own}
     load_weights(model, replace(ckpt, state_dict=kept))  # a missing or reshaped tensor: an error
     return config, kept, sorted(set(ckpt.state_dict) - set(kept))
 
