@@ -7,6 +7,7 @@ An ``ArmSpec`` names the arm's joints, actuators, TCP site, gripper and per-step
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -14,6 +15,8 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 from scipy.spatial.transform import Rotation
+
+from crossformer_bench.envs.rotations import compose_euler, quat_matrix, rotation, rotvec_of_matrix
 
 
 def resolve_meshes(spec: mujoco.MjSpec, prefix: str, mesh_dir: Path) -> None:
@@ -95,32 +98,35 @@ class Arm:
         self,
         q_init: np.ndarray,
         pos: np.ndarray,
-        rot: Rotation,
+        rot: Rotation | np.ndarray,
         iters: int = 30,
         damping: float = 1e-3,
         rot_weight: float = 0.3,
         posture: np.ndarray | None = None,
         posture_gain: float = 0.05,
     ) -> np.ndarray:
-        """Joint angles that put the TCP at ``pos`` with orientation ``rot`` (best effort within
-        joint limits)."""
+        """Joint angles that put the TCP at ``pos`` with orientation ``rot`` (a ``Rotation`` or
+        its 3x3 matrix), best effort within joint limits."""
         d = self._scratch
         q = np.clip(np.asarray(q_init, dtype=np.float64), self.lower, self.upper)
-        target_R = rot.as_matrix()
+        target_R = rot.as_matrix() if isinstance(rot, Rotation) else rot
         n = len(q)
+        damped, eye_n = damping * np.eye(6), np.eye(n)
         for _ in range(iters):
             d.qpos[self.arm_qpos] = q
             mujoco.mj_kinematics(self.model, d)
             mujoco.mj_comPos(self.model, d)
             err_p = pos - d.site_xpos[self.tcp]
             cur_R = d.site_xmat[self.tcp].reshape(3, 3)
-            err_r = Rotation.from_matrix(target_R @ cur_R.T).as_rotvec()
-            if np.linalg.norm(err_p) < 1e-4 and np.linalg.norm(err_r) < 1e-3:
+            err_r = rotvec_of_matrix(target_R @ cur_R.T)
+            # ``np.linalg.norm`` of a vector is ``sqrt(x.dot(x))``: the same bits, without its
+            # argument checks.
+            if math.sqrt(err_p.dot(err_p)) < 1e-4 and math.sqrt(err_r.dot(err_r)) < 1e-3:
                 break
             mujoco.mj_jacSite(self.model, d, self._jacp, self._jacr, self.tcp)
             J = np.vstack([self._jacp[:, self.arm_dof], rot_weight * self._jacr[:, self.arm_dof]])
             e = np.concatenate([err_p, rot_weight * err_r])
-            J_pinv = J.T @ np.linalg.inv(J @ J.T + damping * np.eye(6))
+            J_pinv = J.T @ np.linalg.inv(J @ J.T + damped)
             dq = J_pinv @ e
             if n > 6:
                 # Null space (redundant arms): toward the posture where one is given, and away
@@ -129,7 +135,7 @@ class Arm:
                 pull = -np.where(np.abs(x) > 0.8, x - np.sign(x) * 0.8, 0.0) * self._half
                 if posture is not None:
                     pull = pull + np.where(np.isnan(posture), 0.0, posture - q)
-                dq += (np.eye(n) - J_pinv @ J) @ (posture_gain * pull)
+                dq += (eye_n - J_pinv @ J) @ (posture_gain * pull)
             q = np.clip(q + dq, self.lower, self.upper)
         return q
 
@@ -140,7 +146,10 @@ class EndEffectorController:
     ``action = [dx, dy, dz, droll, dpitch, dyaw, gripper]``: the translation is added to the
     commanded position (base frame, clipped to the workspace box), the rotation is applied in the
     base frame (extrinsic roll-pitch-yaw), ``gripper`` is the absolute opening (1 open, 0 closed).
-    Joint targets come from IK on the commanded pose and go to the position actuators.
+    Joint targets come from IK on the commanded pose and go to the position actuators. The
+    commanded orientation is kept as scipy's stored quaternion and composed by the kernels of
+    ``rotations`` (a ``Rotation`` a step cost a fifth of the control step); ``rot`` gives it as
+    a ``Rotation``.
     """
 
     def __init__(self, arm: Arm, posture: np.ndarray | None = None):
@@ -149,16 +158,26 @@ class EndEffectorController:
         self.low = np.asarray(arm.spec.workspace_low)
         self.high = np.asarray(arm.spec.workspace_high)
         self.pos = np.zeros(3)
-        self.rot = Rotation.identity()
+        self._quat = Rotation.identity().as_quat()
+        self._rot: Rotation | None = None
         self.q_target = np.zeros(len(arm.spec.joints))
 
+    @property
+    def rot(self) -> Rotation:
+        """The commanded orientation (what the experts read)."""
+        if self._rot is None:
+            self._rot = rotation(self._quat)
+        return self._rot
+
     def reset(self, data: mujoco.MjData) -> None:
-        self.pos, self.rot = self.arm.tcp_pose(data)
+        self.pos, rot = self.arm.tcp_pose(data)
+        self._quat, self._rot = rot.as_quat(), None
         self.q_target = data.qpos[self.arm.arm_qpos].copy()
 
     def apply(self, data: mujoco.MjData, action: np.ndarray) -> None:
         self.pos = np.clip(self.pos + action[:3], self.low, self.high)
-        self.rot = Rotation.from_euler("xyz", action[3:6]) * self.rot
-        self.q_target = self.arm.ik(self.q_target, self.pos, self.rot, posture=self.posture)
+        self._quat, self._rot = compose_euler(action[3:6], self._quat), None
+        target = quat_matrix(self._quat)
+        self.q_target = self.arm.ik(self.q_target, self.pos, target, posture=self.posture)
         data.ctrl[self.arm.arm_act] = self.q_target
         data.ctrl[self.arm.gripper_act] = float(action[6]) * self.arm.spec.gripper_open

@@ -124,6 +124,7 @@ class MujocoTaskEnv(gym.Env):
             | self._extra_observation_spaces()
         )
         self.action_space = self._make_action_space()
+        self._action_bounds: tuple[spaces.Box, np.ndarray, np.ndarray] | None = None
         self._task: dict[str, Any] = {}
         self._steps = 0
         self._success_ever = False
@@ -253,8 +254,11 @@ class MujocoTaskEnv(gym.Env):
             raise ValueError(
                 f"action has non-finite values at indices {np.flatnonzero(bad).tolist()}"
             )
-        tol = 1e-6
-        out = (arr < space.low - tol) | (arr > space.high + tol)
+        if self._action_bounds is None or self._action_bounds[0] is not space:
+            tol = 1e-6  # the bounds with their tolerance, made once per action space
+            self._action_bounds = (space, space.low - tol, space.high + tol)
+        _, low, high = self._action_bounds
+        out = (arr < low) | (arr > high)
         if out.any():
             idx = np.flatnonzero(out).tolist()
             raise ValueError(

@@ -53,6 +53,10 @@ TINY = {
         "mean R^2 of the TCP motion",
     ),
     "remote_latency.py": (["--calls", "3", "--image-size", "16"], "remote / in process"),
+    "rollout_digests.py": (
+        ["--out", "{data}/digests.json", "--max-steps", "2", "--size", "16", CARROT],
+        "4 rollouts",
+    ),
     "soak.py": (
         ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],
         "Carrot",
@@ -83,3 +87,19 @@ def test_bench_script_runs(script, data):
     )
     assert done.returncode == 0, done.stderr[-3000:]
     assert expected in done.stdout, done.stdout
+
+
+def test_rollout_digests_compare_names_a_changed_rollout(tmp_path):
+    """``--compare`` passes on the digests of the same code and names the case that differs."""
+    import json
+
+    out = tmp_path / "digests.json"
+    cmd = [sys.executable, str(BENCH / "rollout_digests.py"), "--max-steps", "2", "--size", "16"]
+    subprocess.run([*cmd, "--out", str(out), CARROT], check=True, capture_output=True)
+    digests = json.loads(out.read_text())
+    case = f"{CARROT} noisy seed 2"
+    digests[case]["digest"] = "0" * 64
+    out.write_text(json.dumps(digests))
+    done = subprocess.run([*cmd, "--compare", str(out), CARROT], capture_output=True, text=True)
+    assert done.returncode == 1, done.stderr[-2000:]
+    assert f"differs: {case}" in done.stdout and "3 of 4 rollouts identical" in done.stdout

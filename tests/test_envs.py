@@ -306,6 +306,11 @@ def test_cut_test_on_mujocos_matrix_agrees_with_the_rotation_form():
         mujoco.mj_forward(u.model, u.data)
         answers.append(u.blade_cuts())
         assert answers[-1] is rotation_form(u)
+        # The Python-float screen is the numpy test on MuJoCo's matrix, to rounding.
+        cuts, margin = u._cut_test(u.data.xmat[u._knife].reshape(3, 3))
+        screen_cuts, screen_margin = u._cut_screen()
+        assert abs(screen_margin - margin) < 1e-12
+        assert screen_cuts is cuts or margin < cs.CUT_TEST_MARGIN
     assert 0.05 < np.mean(answers) < 0.95
     env.close()
 
@@ -333,3 +338,50 @@ def test_contact_queries_match_a_walk_over_the_contacts():
                 seen.add(walk)
     assert seen == {True, False}
     env.close()
+
+
+def test_rotation_kernels_are_scipys_public_arithmetic_to_the_bit():
+    """The arms' IK error and controller composition (``envs/rotations.py``) call scipy's
+    kernels directly: every result must be the public API's, bit for bit, or episodes change."""
+    from scipy.spatial.transform import Rotation
+
+    from crossformer_bench.envs import rotations as rt
+
+    rng = np.random.default_rng(0)
+    same = lambda a, b: np.asarray(a).tobytes() == np.asarray(b).tobytes()  # noqa: E731
+    mats = [np.eye(3), Rotation.from_rotvec([np.pi, 0, 0]).as_matrix()]
+    for i in range(300):
+        a, b = Rotation.random(random_state=i), Rotation.random(random_state=i + 1000)
+        small = Rotation.from_rotvec(rng.normal(size=3) * 10.0 ** rng.uniform(-9, 0))
+        mats += [a.as_matrix() @ b.as_matrix().T, (small * a).as_matrix() @ a.as_matrix().T]
+    for m in mats:
+        assert same(rt.rotvec_of_matrix(m), Rotation.from_matrix(m).as_rotvec())
+    skewed = Rotation.random(random_state=7).as_matrix() * [[1.0], [1.001], [1.0]]
+    assert same(rt.rotvec_of_matrix(skewed), Rotation.from_matrix(skewed).as_rotvec())
+    with pytest.raises(ValueError, match="determinant"):
+        rt.rotvec_of_matrix(-np.eye(3))
+    assert not rt._orthogonal_and_right_handed(np.full((1, 3, 3), np.nan))
+
+    old, quat = Rotation.random(random_state=3), Rotation.random(random_state=3).as_quat()
+    for _ in range(500):  # a controller's episode of steps, each composing onto the last
+        angles = rng.uniform(-0.12, 0.12, 3) * rng.choice([0.0, 1.0], 3)
+        old = Rotation.from_euler("xyz", angles) * old
+        quat = rt.compose_euler(angles, quat)
+        assert same(quat, old.as_quat())
+        assert same(rt.quat_matrix(quat), old.as_matrix())
+    assert same(rt.rotation(quat).as_quat(), quat)
+
+
+def test_rotation_kernels_fall_back_to_the_public_api(monkeypatch):
+    from scipy.spatial.transform import Rotation
+
+    from crossformer_bench.envs import rotations as rt
+
+    monkeypatch.setattr(rt, "_KERNELS", False)
+    r = Rotation.random(random_state=1)
+    m = r.as_matrix() @ Rotation.random(random_state=2).as_matrix().T
+    np.testing.assert_array_equal(rt.rotvec_of_matrix(m), Rotation.from_matrix(m).as_rotvec())
+    angles = np.array([0.1, -0.05, 0.02])
+    composed = (Rotation.from_euler("xyz", angles) * r).as_quat()
+    np.testing.assert_array_equal(rt.compose_euler(angles, r.as_quat()), composed)
+    np.testing.assert_array_equal(rt.quat_matrix(r.as_quat()), r.as_matrix())

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from crossformer_bench.envs.aloha.bimanual import AlohaBimanualEnv, sample_poses
@@ -23,6 +25,9 @@ BLADE_REACH = float(np.linalg.norm(BLADE_POS) + BLADE_HALF.sum()) + 1e-6
 # MuJoCo's rotation matrix and scipy's orthonormalised one differ by about 1e-16 an entry, which
 # moves the cut test's quantities by far less than this.
 CUT_TEST_MARGIN = 1e-9
+_BLADE_POS, _BLADE_HALF = BLADE_POS.tolist(), BLADE_HALF.tolist()  # for the Python-float screen
+_CUT_ANGLE_COS = float(CUT_ANGLE_COS)
+_ACROSS_MAX, _EDGE_MAX = float(BLADE_HALF[0] - 0.01), BOARD_TOP + CUT_DEPTH
 BOARD_Z = 0.006
 # Drawn per episode (m, rad; table frame, origin midway between the arms): the board's centre
 # and heading, the knife block's (nearer the right arm), and the roll's place on the board (its
@@ -109,10 +114,39 @@ class AlohaCutSushiEnv(AlohaBimanualEnv):
         built. A knife held high cannot cut and answers at once."""
         if self.data.xpos[self._knife, 2] - BLADE_REACH >= BOARD_TOP + CUT_DEPTH:
             return False
-        cuts, margin = self._cut_test(self.data.xmat[self._knife].reshape(3, 3))
+        cuts, margin = self._cut_screen()
         if margin > CUT_TEST_MARGIN:
             return cuts
         return self._cut_test(self.body_rot("knife").as_matrix())[0]
+
+    def _cut_screen(self) -> tuple[bool, float]:
+        """``_cut_test`` on MuJoCo's matrix, written on Python floats (numpy's calls on 3-vectors
+        cost 40 us a physics step): its quantities differ from numpy's in the last bits only,
+        far below ``CUT_TEST_MARGIN``, so where its margin clears that, so does the exact test."""
+        d = self.data
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = d.xmat[self._knife].tolist()
+        kx, ky, kz = d.xpos[self._knife].tolist()
+        ax, ay, az = d.xpos[self._sushi_a].tolist()
+        bx, by, bz = d.xpos[self._sushi_b].tolist()
+        px, py, pz = _BLADE_POS
+        hx, hy, hz = _BLADE_HALF
+        cx = kx + r00 * px + r01 * py + r02 * pz  # the blade's centre
+        cy = ky + r10 * px + r11 * py + r12 * pz
+        cz = kz + r20 * px + r21 * py + r22 * pz
+        edge_z = cz - (abs(r20) * hx + abs(r21) * hy + abs(r22) * hz)
+        n = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+        ux, uy, uz = (bx - ax) / n, (by - ay) / n, (bz - az) / n  # the roll's axis
+        vx, vy, vz = cx - (ax + bx) / 2, cy - (ay + by) / 2, cz - (az + bz) / 2
+        along_xy = vx * ux + vy * uy
+        across = math.hypot(vx - ux * along_xy, vy - uy * along_xy)
+        tests = (  # (quantity, threshold, whether it must be below), as in ``_cut_test``
+            (abs(vx * ux + vy * uy + vz * uz), CUT_PLANE_TOL, True),
+            (abs(r01 * ux + r11 * uy + r21 * uz), _CUT_ANGLE_COS, False),
+            (across, _ACROSS_MAX, True),
+            (edge_z, _EDGE_MAX, True),
+        )
+        cuts = all(q < t if below else q > t for q, t, below in tests)
+        return cuts, min(abs(q - t) for q, t, _ in tests)
 
     def _cut_test(self, knife: np.ndarray) -> tuple[bool, float]:
         """The cut test for the knife's rotation matrix ``knife``, and how near the nearest of

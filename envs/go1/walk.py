@@ -272,6 +272,13 @@ class Go1WalkEnv(MujocoTaskEnv):
         self._ground = np.array([m.geom(g).id for g in self.ground_geoms])
         self._foot_geoms = np.array([m.geom(g).id for g in robot.FOOT_GEOMS])
         self._fall_geoms = np.array([m.geom(g).id for g in FALL_GEOMS])
+        # Geom-id lookups for the contact tests (``np.isin`` on a few contacts cost a quarter of
+        # the control step): ground geoms, fall geoms, and a scratch mask of geoms on the ground.
+        self._is_ground = np.zeros(m.ngeom, dtype=bool)
+        self._is_ground[self._ground] = True
+        self._is_fall = np.zeros(m.ngeom, dtype=bool)
+        self._is_fall[self._fall_geoms] = True
+        self._on_ground = np.zeros(m.ngeom, dtype=bool)
         self._gyro = slice(m.sensor_adr[m.sensor("gyro").id], m.sensor_adr[m.sensor("gyro").id] + 3)
         vel = m.sensor_adr[m.sensor("velocimeter").id]
         self._velocimeter = slice(vel, vel + 3)
@@ -406,15 +413,17 @@ class Go1WalkEnv(MujocoTaskEnv):
     def foot_contacts(self) -> np.ndarray:
         """1.0 for each foot (FR, FL, RR, RL) touching the ground."""
         pairs = self.data.contact.geom[: self.data.ncon]
-        ground = np.isin(pairs, self._ground)
+        ground = self._is_ground[pairs]
         other = np.where(ground[:, 0], pairs[:, 1], pairs[:, 0])
-        on_ground = other[ground.any(axis=1)]
-        return np.isin(self._foot_geoms, on_ground).astype(np.float64)
+        mask = self._on_ground
+        mask[:] = False
+        mask[other[ground.any(axis=1)]] = True
+        return mask[self._foot_geoms].astype(np.float64)
 
     def _fall_contact(self) -> bool:
         pairs = self.data.contact.geom[: self.data.ncon]
-        with_ground = np.isin(pairs, self._ground).any(axis=1)
-        return bool(np.isin(pairs[with_ground], self._fall_geoms).any())
+        with_ground = self._is_ground[pairs].any(axis=1)
+        return bool(self._is_fall[pairs[with_ground]].any())
 
     def fallen(self) -> bool:
         g = self.projected_gravity()
