@@ -24,6 +24,7 @@ from crossformer_bench import spec
 from crossformer_bench.data.datasets import DATASETS, dataset_name, row_dataset
 from crossformer_bench.data.windows import HEAD_NAMES
 from crossformer_bench.policies.base import Policy
+from crossformer_bench.policies.batch_invariance import make_batch_invariant
 from crossformer_bench.policies.checkpoint import (
     Checkpoint,
     CheckpointError,
@@ -76,7 +77,7 @@ class CheckpointPolicy(Policy):
                 raise CheckpointError(f"{ckpt.path}/config.json: bad model config ({e})") from None
             model = cls.model_class(config)
             load_weights(model, ckpt)
-            _MODELS[key] = (ckpt, model.to(device).eval())
+            _MODELS[key] = (ckpt, make_batch_invariant(model.to(device).eval()))
         return _MODELS[key]
 
     def __init__(self, env: gym.Env, checkpoint: str | Path, device: str = "cpu"):
@@ -193,10 +194,9 @@ class CheckpointPolicy(Policy):
         cls, policies: Sequence[Policy], observations: Sequence[dict[str, Any]]
     ) -> list[np.ndarray]:
         """``act`` of each policy (one ``batch_key``) in one forward pass: their batches of one,
-        concatenated along the batch dim; each keeps its own history and task. On a CPU the
-        chunks equal ``act``'s to ~1e-7, not to the bit: a linear layer fed one row (the
-        CrossFormer's language projection, every MLP layer) runs a matrix-vector product that
-        sums in another order than the matrix product of K rows."""
+        concatenated along the batch dim; each keeps its own history and task. The chunks are
+        ``act``'s to the bit: the model's linear layers are batch-invariant
+        (``batch_invariance``)."""
         batches = [p._prepare(o) for p, o in zip(policies, observations, strict=True)]
         first = policies[0]
         batch = to_device(_concat(batches), first.device)

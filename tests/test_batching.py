@@ -177,7 +177,20 @@ def _observations(env, seed, n):
     return info["task"], seen
 
 
-def test_act_batch_equals_one_act_per_env_at_different_points_of_their_episodes(ckpt):
+@pytest.fixture
+def one_thread():
+    """One intra-op thread, as each evaluation worker has when there are as many workers as
+    cores: with more, MKL splits a small matrix product between threads by its row count, and
+    the rows' bits depend on it again."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def test_act_batch_equals_one_act_per_env_at_different_points_of_their_episodes(ckpt, one_thread):
     k, n = 3, 5
     envs = [gym.make(CARROT, image_size=16) for _ in range(k)]
     episodes = [_observations(env, seed, n) for seed, env in enumerate(envs)]
@@ -196,13 +209,13 @@ def test_act_batch_equals_one_act_per_env_at_different_points_of_their_episodes(
         chunks = act_batch([batched[i] for i in live], [episodes[i][1][t - i] for i in live])
         for i, chunk in zip(live, chunks, strict=True):
             got[i].append(chunk)
-    # Not bit-identical on a CPU: the language projection (B, 384) -> (B, d) is a matrix-vector
-    # product at B = 1 and a matrix product at B > 1, which sum in another order (last-bit
-    # differences, ~1e-7); every other layer gives the same bits. Hence the tolerance.
+    # To the bit: the model's linear layers are batch-invariant (``batch_invariance``); a plain
+    # ``nn.Linear`` fed one env's vector (the language projection) would sum in another order
+    # alone than among three.
     for i in range(k):
         for a, b in zip(want[i], got[i], strict=True):
             assert a.dtype == b.dtype == np.float32 and a.shape == b.shape
-            np.testing.assert_allclose(b, a, rtol=1e-5, atol=1e-6)
+            np.testing.assert_array_equal(b, a)
     for env in envs:
         env.close()
 
@@ -233,7 +246,7 @@ def test_act_batch_runs_one_model_forward_for_k_envs(ckpt, monkeypatch):
 
 
 def test_crossformer_records_are_the_same_with_three_envs_per_worker_one_forward_a_step(
-    ckpt, monkeypatch, tmp_path
+    ckpt, monkeypatch, tmp_path, one_thread
 ):
     model = CrossFormerPolicy.load_model(ckpt)[1]  # the one the runner's policies share
     counter = _CountPredict(model)
@@ -421,3 +434,53 @@ def test_the_crossformer_history_holds_consecutive_steps_under_receding_executio
     for got, want in zip(kept, seen[-len(kept) :], strict=True):
         np.testing.assert_array_equal(got, want)
     env.close()
+
+
+def test_batch_invariant_linear_rows_do_not_depend_on_the_row_count(one_thread):
+    """A plain ``nn.Linear`` gives a row other bits alone than among many on this CPU (a
+    matrix-vector kernel below four rows); the batch-invariant one gives the same bits at every
+    row count, and shares the plain one's parameters."""
+    import torch
+
+    from crossformer_bench.policies.batch_invariance import (
+        BatchInvariantLinear,
+        make_batch_invariant,
+    )
+
+    torch.manual_seed(0)
+    plain = torch.nn.Linear(384, 128)
+    model = make_batch_invariant(torch.nn.Sequential(plain, torch.nn.ReLU()))
+    swapped = model[0]
+    assert type(swapped) is BatchInvariantLinear and swapped.weight is plain.weight
+    x = torch.randn(64, 384)
+    with torch.no_grad():
+        ref = swapped(x)
+        assert torch.equal(ref, torch.nn.functional.linear(x, plain.weight, plain.bias))
+        for rows in (1, 2, 3, 4, 5, 8, 16):
+            assert torch.equal(swapped(x[:rows]), ref[:rows]), rows
+            assert torch.equal(swapped(x[:rows].reshape(rows, 1, 384))[:, 0], ref[:rows])
+
+
+@pytest.mark.parametrize(
+    "cin, cout, size, kernel, stride, padding",
+    [(3, 32, 64, 7, 2, 3), (32, 32, 16, 3, 1, 1), (64, 64, 8, 3, 2, 1), (32, 16, 4, 1, 1, 0)],
+)
+def test_batch_invariant_conv_images_do_not_depend_on_the_image_count(
+    cin, cout, size, kernel, stride, padding, one_thread
+):
+    """The encoders' kinds of convolution (a stem, 3x3 blocks, a 1x1 reduction) give an image
+    the same bits alone as among 16, once made batch-invariant; the swap keeps the parameters."""
+    import torch
+
+    from crossformer_bench.policies.batch_invariance import make_batch_invariant
+
+    torch.manual_seed(0)
+    conv = torch.nn.Conv2d(cin, cout, kernel, stride, padding)
+    swapped = make_batch_invariant(torch.nn.Sequential(conv))[0]
+    assert swapped.weight is conv.weight and swapped.bias is conv.bias
+    x = torch.randn(16, cin, size, size)
+    with torch.no_grad():
+        ref = swapped(x)
+        torch.testing.assert_close(ref, conv(x), rtol=1e-5, atol=1e-5)
+        for n in (1, 2, 3, 5, 8):
+            assert torch.equal(swapped(x[:n]), ref[:n]), n
