@@ -266,13 +266,19 @@ def _save(model, path):
 
 
 def test_checkpoint_round_trip_gives_identical_actions(model, tmp_path):
+    import copy
+
+    from crossformer_bench.policies.batch_invariance import make_batch_invariant
     from crossformer_bench.policies.crossformer.policy import load_model
 
     path = _save(model, tmp_path / "ckpt")
     ckpt, loaded = load_model(path)
+    # A loaded model's layers are batch-invariant, which sums a few layers in another order
+    # than the plain ones: compare with the trained model made so too.
+    trained = make_batch_invariant(copy.deepcopy(model).eval())
     batch = example_batch(model.config, "ALOHA", 2)
     with torch.no_grad():
-        a, b = model.predict(batch)["bimanual"], loaded.predict(batch)["bimanual"]
+        a, b = trained.predict(batch)["bimanual"], loaded.predict(batch)["bimanual"]
     assert torch.equal(a, b)
     assert "put the carrot on the plate" in ckpt.language.cache
     assert json.loads((path / "config.json").read_text())["image_size"] == 16
