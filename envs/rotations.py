@@ -19,8 +19,15 @@ try:
 
     _KERNELS = all(
         hasattr(_cy, f)
-        for f in ("_from_matrix_orthogonal", "as_rotvec", "as_matrix", "from_euler", "compose_quat")
-    ) and hasattr(_cy, "from_quat")
+        for f in (
+            "_from_matrix_orthogonal",
+            "as_rotvec",
+            "as_matrix",
+            "from_euler",
+            "compose_quat",
+            "from_quat",
+        )
+    )
 except ImportError:
     _cy, _KERNELS = None, False
 

@@ -46,8 +46,18 @@ class BatchInvariantConv2d(nn.Conv2d):
     sums another way below 16 images), any other is fed at least two images (its kernel for one
     image sums another way than for two or more)."""
 
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.pointwise = (
+            self.kernel_size == (1, 1)
+            and self.stride == (1, 1)
+            and self.padding == (0, 0)
+            and self.dilation == (1, 1)
+            and self.groups == 1
+        )
+
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if self._pointwise():
+        if self.pointwise:
             n, c, h, w = x.shape
             rows = x.permute(0, 2, 3, 1).reshape(n * h * w, c)
             weight = self.weight.reshape(self.out_channels, c)
@@ -57,19 +67,10 @@ class BatchInvariantConv2d(nn.Conv2d):
             return super().forward(torch.cat([x, torch.zeros_like(x)]))[:1]
         return super().forward(x)
 
-    def _pointwise(self) -> bool:
-        return (
-            self.kernel_size == (1, 1)
-            and self.stride == (1, 1)
-            and self.padding == (0, 0)
-            and self.dilation == (1, 1)
-            and self.groups == 1
-        )
-
 
 def make_batch_invariant(model: nn.Module) -> nn.Module:
-    """``model`` with each plain ``nn.Linear`` replaced, in place, by a ``BatchInvariantLinear``
-    holding the same parameters (the state dict is unchanged)."""
+    """``model`` with each plain ``nn.Linear`` and ``nn.Conv2d`` replaced, in place, by its
+    batch-invariant twin holding the same parameters (the state dict is unchanged)."""
     for parent in list(model.modules()):
         for name, child in list(parent.named_children()):
             if type(child) in (nn.Linear, nn.Conv2d):

@@ -195,7 +195,7 @@ class CheckpointPolicy(Policy):
     ) -> list[np.ndarray]:
         """``act`` of each policy (one ``batch_key``) in one forward pass: their batches of one,
         concatenated along the batch dim; each keeps its own history and task. The chunks are
-        ``act``'s to the bit: the model's linear layers are batch-invariant
+        ``act``'s to the bit: the model's linear and conv layers are batch-invariant
         (``batch_invariance``)."""
         batches = [p._prepare(o) for p, o in zip(policies, observations, strict=True)]
         first = policies[0]

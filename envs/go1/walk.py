@@ -269,15 +269,13 @@ class Go1WalkEnv(MujocoTaskEnv):
         self._qvel_idx = np.array([m.jnt_dofadr[m.joint(j).id] for j in robot.JOINT_NAMES])
         self._act_idx = np.array([m.actuator(a).id for a in robot.ACTUATOR_NAMES])
         self._trunk = m.body("trunk").id
-        self._ground = np.array([m.geom(g).id for g in self.ground_geoms])
         self._foot_geoms = np.array([m.geom(g).id for g in robot.FOOT_GEOMS])
-        self._fall_geoms = np.array([m.geom(g).id for g in FALL_GEOMS])
         # Geom-id lookups for the contact tests (``np.isin`` on a few contacts cost a quarter of
         # the control step): ground geoms, fall geoms, and a scratch mask of geoms on the ground.
         self._is_ground = np.zeros(m.ngeom, dtype=bool)
-        self._is_ground[self._ground] = True
+        self._is_ground[[m.geom(g).id for g in self.ground_geoms]] = True
         self._is_fall = np.zeros(m.ngeom, dtype=bool)
-        self._is_fall[self._fall_geoms] = True
+        self._is_fall[[m.geom(g).id for g in FALL_GEOMS]] = True
         self._on_ground = np.zeros(m.ngeom, dtype=bool)
         self._gyro = slice(m.sensor_adr[m.sensor("gyro").id], m.sensor_adr[m.sensor("gyro").id] + 3)
         vel = m.sensor_adr[m.sensor("velocimeter").id]
