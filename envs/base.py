@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import threading
 import weakref
 from dataclasses import dataclass, field
 from typing import Any
@@ -24,6 +25,20 @@ from crossformer_bench.spec import ENVS, EnvSpec
 # Envs holding renderers, so a fork can release every GL context first (see _release_gl).
 _RENDERING: weakref.WeakSet = weakref.WeakSet()
 
+# Renderers of envs that were garbage-collected in a thread other than the one that rendered
+# with them, by that thread's id: each waits there for its own thread to free it (see __del__).
+_ORPHANS: dict[int, list[mujoco.Renderer]] = {}
+_ORPHANS_LOCK = threading.Lock()
+
+
+def _free_orphans() -> None:
+    """Free the orphaned renderers that belong to the calling thread."""
+    if _ORPHANS:
+        with _ORPHANS_LOCK:
+            mine = _ORPHANS.pop(threading.get_ident(), [])
+        for renderer in mine:
+            renderer.close()
+
 
 def _release_gl() -> None:
     """Before a fork: close every env's renderers and terminate MuJoCo's EGL display.
@@ -36,6 +51,11 @@ def _release_gl() -> None:
     """
     for env in list(_RENDERING):
         env.close_renderers()
+    with _ORPHANS_LOCK:
+        orphans = [r for rs in _ORPHANS.values() for r in rs]
+        _ORPHANS.clear()
+    for renderer in orphans:
+        renderer.close()
     egl = sys.modules.get("mujoco.egl")
     if egl is not None and getattr(egl, "EGL_DISPLAY", None) is not None:
         egl._terminate_display()
@@ -118,6 +138,7 @@ class MujocoTaskEnv(gym.Env):
         rh, rw = self.render_size
         fast_render_quality(model, max(w, rw), max(h, rh))
         self._renderers: dict[tuple[int, int], mujoco.Renderer] = {}
+        self._gl_thread: int | None = None  # the thread whose GL calls the renderers are
         self.cameras: dict[str, str] = dict(self.camera_names())
         self.observation_space = spaces.Dict(
             {key: spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8) for key in self.cameras}
@@ -201,6 +222,9 @@ class MujocoTaskEnv(gym.Env):
         h, w = size or self.image_size
         renderer = self._renderers.get((h, w))
         if renderer is None:
+            _free_orphans()
+            if self._gl_thread is None:
+                self._gl_thread = threading.get_ident()
             try:
                 renderer = mujoco.Renderer(self.model, height=h, width=w)
             except mujoco.FatalError as e:
@@ -324,9 +348,32 @@ class MujocoTaskEnv(gym.Env):
         for renderer in self._renderers.values():
             renderer.close()
         self._renderers.clear()
+        self._gl_thread = None
+        _free_orphans()
 
     def close(self) -> None:
         self.close_renderers()
+
+    def __del__(self) -> None:
+        """Free the renderers in the thread that rendered with them.
+
+        The garbage collector finalises an unreachable env in whichever thread happens to
+        allocate at that moment (a progress bar's, a pool's result handler). A renderer freed
+        there makes GL calls beside the owner thread's renders into the same Mesa screen, which
+        has crashed llvmpipe (a read of freed memory in its scene's resource list), and a context
+        still current in the owner thread cannot be made current there at all. So in another
+        thread the renderers wait in ``_ORPHANS`` until their own thread renders or closes."""
+        renderers = list(getattr(self, "_renderers", {}).values())
+        if not renderers:
+            return
+        self._renderers.clear()
+        owner = self._gl_thread
+        if owner is None or owner == threading.get_ident():
+            for renderer in renderers:
+                renderer.close()
+        else:
+            with _ORPHANS_LOCK:
+                _ORPHANS.setdefault(owner, []).extend(renderers)
 
 
 def _hw(size: tuple[int, int] | int, name: str) -> tuple[int, int]:

@@ -207,10 +207,10 @@ def evaluate(
     ``envs_per_worker`` K > 1 runs up to K episodes of one env side by side in a worker (K env
     instances stepped in lockstep), with one batched policy call a step for the envs that need
     a chunk (``policies.base.act_batch``: one model forward for a learned policy). The records
-    are those of K = 1 (all but ``wall_s``), so it is not part of the run's configuration; a
-    learned policy's actions may differ from K = 1 in the last float bit (see
-    ``CheckpointPolicy.act_batch``). On a CUDA device, one worker holding the model and
-    batching all its envs is the point: run ``--workers 1 --envs-per-worker K``.
+    are those of K = 1 (all but ``wall_s``), so it is not part of the run's configuration; for a
+    learned policy that holds with one torch thread a worker, which ``evaluate`` gives when the
+    workers fill the cores (``policies.batch_invariance``). On a CUDA device, one worker holding
+    the model and batching all its envs is the point: run ``--workers 1 --envs-per-worker K``.
     """
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
