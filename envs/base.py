@@ -354,7 +354,9 @@ class MujocoTaskEnv(gym.Env):
     def close(self) -> None:
         self.close_renderers()
 
-    def __del__(self) -> None:
+    def __del__(
+        self, _get_ident=threading.get_ident, _lock=_ORPHANS_LOCK, _orphans=_ORPHANS
+    ) -> None:
         """Free the renderers in the thread that rendered with them.
 
         The garbage collector finalises an unreachable env in whichever thread happens to
@@ -362,18 +364,19 @@ class MujocoTaskEnv(gym.Env):
         there makes GL calls beside the owner thread's renders into the same Mesa screen, which
         has crashed llvmpipe (a read of freed memory in its scene's resource list), and a context
         still current in the owner thread cannot be made current there at all. So in another
-        thread the renderers wait in ``_ORPHANS`` until their own thread renders or closes."""
+        thread the renderers wait in ``_ORPHANS`` until their own thread renders or closes.
+        (The module's names are bound as defaults: at interpreter exit they may be gone.)"""
         renderers = list(getattr(self, "_renderers", {}).values())
         if not renderers:
             return
         self._renderers.clear()
         owner = self._gl_thread
-        if owner is None or owner == threading.get_ident():
+        if owner is None or owner == _get_ident():
             for renderer in renderers:
                 renderer.close()
         else:
-            with _ORPHANS_LOCK:
-                _ORPHANS.setdefault(owner, []).extend(renderers)
+            with _lock:
+                _orphans.setdefault(owner, []).extend(renderers)
 
 
 def _hw(size: tuple[int, int] | int, name: str) -> tuple[int, int]:

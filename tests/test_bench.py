@@ -78,7 +78,14 @@ def test_every_bench_script_is_covered():
     assert {p.name for p in BENCH.glob("*.py")} == set(TINY)
 
 
-@pytest.mark.parametrize("script", sorted(TINY))
+# Scripts whose tiny setting is still long: the nav memorisation study's untrained policies
+# drive two LoCoBot episodes an arm to the 400-step limit (over a minute on 2 cores).
+SLOW = {"nav_memorisation.py"}
+
+
+@pytest.mark.parametrize(
+    "script", [pytest.param(s, marks=[pytest.mark.slow] * (s in SLOW)) for s in sorted(TINY)]
+)
 def test_bench_script_runs(script, data):
     args, expected = TINY[script]
     args = [a.format(data=data) for a in args]

@@ -5,6 +5,8 @@ llvmpipe in the default test run)."""
 from __future__ import annotations
 
 import gc
+import subprocess
+import sys
 import threading
 
 import gymnasium as gym
@@ -90,3 +92,17 @@ def test_the_renders_after_an_orphaned_env_are_unchanged():
     got, _ = env.reset(seed=4)
     env.close()
     np.testing.assert_array_equal(got["image_primary"], expected["image_primary"])
+
+
+def test_an_env_left_open_at_exit_is_freed_without_an_error():
+    """An env still open when the interpreter exits is finalised after the module's globals are
+    cleared: its ``__del__`` must not need them (it printed "Exception ignored ... __del__")."""
+    code = f"""
+import gymnasium as gym
+import crossformer_bench.registration
+env = gym.make({ENV!r}, image_size=16)
+env.reset(seed=0)
+"""
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Exception ignored" not in done.stderr and "Traceback" not in done.stderr, done.stderr
