@@ -214,13 +214,14 @@ def test_projected_tokens_shape_and_legacy_configs():
 
 
 def test_tiny_model_overfits_a_tiny_dataset():
-    """Two embodiments, four fixed samples: the L1 falls to near zero."""
+    """Two embodiments, four fixed samples: the L1 falls to near zero (under 0.05 of the first
+    step's by about step 100; 0.028 at 150)."""
     torch.manual_seed(0)
     m = CrossFormerModel(get_config("tiny"))
     batches = [example_batch(m.config, e, 2, seed=i) for i, e in enumerate(("WidowX", "Go1"))]
     opt = torch.optim.AdamW(m.parameters(), lr=3e-3)
     first = None
-    for _ in range(300):
+    for _ in range(150):
         loss = sum(m(b)[0] for b in batches)
         first = float(loss.detach()) if first is None else first
         opt.zero_grad()
