@@ -31,13 +31,19 @@ _ORPHANS: dict[int, list[mujoco.Renderer]] = {}
 _ORPHANS_LOCK = threading.Lock()
 
 
-def _free_orphans() -> None:
-    """Free the orphaned renderers that belong to the calling thread."""
-    if _ORPHANS:
-        with _ORPHANS_LOCK:
-            mine = _ORPHANS.pop(threading.get_ident(), [])
-        for renderer in mine:
-            renderer.close()
+def _free_orphans(every_thread: bool = False) -> None:
+    """Free the orphaned renderers that belong to the calling thread (or, before a fork, when
+    no other thread renders on, every thread's)."""
+    if not _ORPHANS:
+        return
+    with _ORPHANS_LOCK:
+        if every_thread:
+            orphans = [r for rs in _ORPHANS.values() for r in rs]
+            _ORPHANS.clear()
+        else:
+            orphans = _ORPHANS.pop(threading.get_ident(), [])
+    for renderer in orphans:
+        renderer.close()
 
 
 def _release_gl() -> None:
@@ -51,11 +57,7 @@ def _release_gl() -> None:
     """
     for env in list(_RENDERING):
         env.close_renderers()
-    with _ORPHANS_LOCK:
-        orphans = [r for rs in _ORPHANS.values() for r in rs]
-        _ORPHANS.clear()
-    for renderer in orphans:
-        renderer.close()
+    _free_orphans(every_thread=True)
     egl = sys.modules.get("mujoco.egl")
     if egl is not None and getattr(egl, "EGL_DISPLAY", None) is not None:
         egl._terminate_display()
