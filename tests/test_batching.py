@@ -437,9 +437,9 @@ def test_the_crossformer_history_holds_consecutive_steps_under_receding_executio
 
 
 def test_batch_invariant_linear_rows_do_not_depend_on_the_row_count(one_thread):
-    """A plain ``nn.Linear`` gives a row other bits alone than among many on this CPU (a
-    matrix-vector kernel below four rows); the batch-invariant one gives the same bits at every
-    row count, and shares the plain one's parameters."""
+    """A plain ``nn.Linear`` may give a row other bits alone than among many (a matrix-vector
+    kernel for few rows, where this CPU switches); the batch-invariant one gives the same bits at
+    every row count, and shares the plain one's parameters."""
     import torch
 
     from crossformer_bench.policies.batch_invariance import (
@@ -455,10 +455,69 @@ def test_batch_invariant_linear_rows_do_not_depend_on_the_row_count(one_thread):
     x = torch.randn(64, 384)
     with torch.no_grad():
         ref = swapped(x)
-        assert torch.equal(ref, torch.nn.functional.linear(x, plain.weight, plain.bias))
-        for rows in (1, 2, 3, 4, 5, 8, 16):
+        torch.testing.assert_close(ref, torch.nn.functional.linear(x, plain.weight, plain.bias))
+        for rows in (1, 2, 3, 4, 5, 7, 8, 9, 16, 17, 33):
             assert torch.equal(swapped(x[:rows]), ref[:rows]), rows
             assert torch.equal(swapped(x[:rows].reshape(rows, 1, 384))[:, 0], ref[:rows])
+            assert torch.equal(swapped(x[rows : rows + 1]), ref[rows : rows + 1]), rows
+
+
+def _switching_linear(below: int | None):
+    """``F.linear`` as a CPU whose kernel sums another way below ``below`` rows (in float64 and
+    rounded), or, with ``None``, at every row count (its result scaled by a count-dependent
+    factor): the kernels a row floor must cope with, whatever this machine's are."""
+    import torch
+
+    real = torch.nn.functional.linear
+
+    def linear(x, weight, bias=None):
+        n = x.shape[0]
+        if below is None:
+            return real(x, weight, bias) * (1 + 1e-6 * n)
+        if n < below:
+            out = x.double() @ weight.double().T
+            return (out + bias.double() if bias is not None else out).float()
+        return real(x, weight, bias)
+
+    return linear
+
+
+@pytest.mark.parametrize("below, floor", [(8, 8), (40, 64), (None, None)])
+def test_the_row_floor_is_found_for_the_kernel_this_cpu_has(below, floor, one_thread, monkeypatch):
+    """A kernel that switches below 8 rows (AVX2 switches below 4, AVX-512 above that) is padded
+    to 8; one that switches past the largest floor probed, or never stops depending on the
+    count, runs one row a call: either way every row's bits are its bits among many."""
+    import torch
+
+    from crossformer_bench.policies import batch_invariance as bi
+
+    monkeypatch.setattr(bi, "_FLOORS", {})
+    monkeypatch.setattr(bi.F, "linear", _switching_linear(below))
+    torch.manual_seed(0)
+    layer = bi.make_batch_invariant(torch.nn.Sequential(torch.nn.Linear(48, 16)))[0]
+    x = torch.randn(80, 48)
+    with torch.no_grad(), pytest.warns(UserWarning) if floor is None else _no_warning():
+        ref = torch.cat([layer(x[:40]), layer(x[40:])])
+    assert list(bi._FLOORS.values()) == [floor]
+    with torch.no_grad():
+        for rows in (1, 2, 3, 7, 8, 9, 39, 41):
+            assert torch.equal(layer(x[:rows]), ref[:rows]), rows
+            assert torch.equal(layer(x[5 : 5 + rows]), ref[5 : 5 + rows]), rows
+        if below is not None:  # the floor is a real one: a plain call below it differs
+            assert not torch.equal(bi.F.linear(x[:1], layer.weight, layer.bias), ref[:1])
+
+
+def _no_warning():
+    import contextlib
+    import warnings
+
+    @contextlib.contextmanager
+    def ctx():
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            yield
+
+    return ctx()
 
 
 @pytest.mark.parametrize(
@@ -482,5 +541,6 @@ def test_batch_invariant_conv_images_do_not_depend_on_the_image_count(
     with torch.no_grad():
         ref = swapped(x)
         torch.testing.assert_close(ref, conv(x), rtol=1e-5, atol=1e-5)
-        for n in (1, 2, 3, 5, 8):
+        for n in (1, 2, 3, 5, 8, 9, 15):
             assert torch.equal(swapped(x[:n]), ref[:n]), n
+            assert torch.equal(swapped(x[n : n + 1]), ref[n : n + 1]), n
