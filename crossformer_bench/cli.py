@@ -478,7 +478,8 @@ def train_cmd(
     policy: Annotated[
         str,
         typer.Option(
-            help="Trainable policy: crossformer, mlp, act, vint or aligned (`configs` lists)."
+            help="Trainable policy: crossformer, mlp, convbc, act, vint or aligned (`configs` "
+            "lists)."
         ),
     ] = "crossformer",
     config: Annotated[
@@ -511,6 +512,14 @@ def train_cmd(
     init_from: Annotated[
         Path | None,
         typer.Option(help="Start from this checkpoint's weights (same config), new optimizer."),
+    ] = None,
+    select_trials: Annotated[
+        int | None,
+        typer.Option(
+            min=2,
+            help="Keep a checkpoint at every validation and ship as best/ the one of the highest "
+            "success on this many dev-protocol episodes a row (not the lowest validation MSE).",
+        ),
     ] = None,
     set_: Annotated[
         list[str] | None,
@@ -546,6 +555,7 @@ def train_cmd(
             max_minutes=max_minutes,
             init_from=None if init_from is None else str(init_from),
             model_overrides=overrides,
+            select_trials=select_trials,
         )
         run = train(cfg, resume=resume)
     except (ValueError, FileExistsError, FileNotFoundError, DatasetError) as e:
@@ -565,6 +575,26 @@ def _config_override(item: str) -> tuple[str, Any]:
         return key, json.loads(text)
     except json.JSONDecodeError:
         return key, text
+
+
+@app.command("select")
+def select_cmd(
+    run: Annotated[Path, typer.Argument(exists=True, help="A run folder with checkpoints/.")],
+    trials: Annotated[int, typer.Option(min=2, help="Dev-protocol episodes a row.")] = 8,
+    workers: Annotated[int, typer.Option(min=1, help="Parallel evaluation workers.")] = 1,
+) -> None:
+    """Score a run's kept checkpoints on the dev protocol; the best becomes RUN/best/."""
+    from crossformer_bench.training.selection import select_checkpoint
+
+    try:
+        choice = select_checkpoint(run, trials, workers=workers, progress=console.print)
+    except (ValueError, FileNotFoundError) as e:
+        err_console.print(f"[red]error:[/] {e}")
+        raise typer.Exit(1) from None
+    console.print(
+        f"{run}/best/: step {choice['step']}, {choice['by']} {choice['score']} "
+        f"({len(choice['rows'])} rows x {trials}; {run}/selection.csv)"
+    )
 
 
 @app.command("export")
@@ -620,9 +650,12 @@ def configs_cmd() -> None:
 
 
 def _layers(cfg) -> str:
-    """A config's transformer depth: its layers, or an encoder-decoder's (ACT) as enc + dec."""
+    """A config's depth: its layers, an encoder-decoder's (ACT) as enc + dec, a conv net's as
+    conv stages + MLP layers."""
     if hasattr(cfg, "layers"):
         return str(cfg.layers)
+    if hasattr(cfg, "widths"):
+        return f"{len(cfg.widths)} conv + {cfg.mlp_layers}"
     return f"{cfg.encoder_layers} + {cfg.decoder_layers}"
 
 

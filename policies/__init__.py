@@ -57,6 +57,8 @@ _BUILT_IN = {
     "crossformer": "crossformer.policy:CrossFormerPolicy",
     # A proprio-only MLP: the small BC reference of the Go1 rows, a no-vision floor on ALOHA.
     "mlp": "mlp.policy:MLPPolicy",
+    # Conv behaviour cloning (FiLM conv encoder per view, action chunks): the fast small policy.
+    "convbc": "convbc.policy:ConvBCPolicy",
     # ACT (action chunking with transformers): the best prior method on ALOHA.
     "act": "act.policy:ACTPolicy",
     # A ViNT-like navigation policy: the best prior method on LoCoBot and the Tello.
@@ -85,6 +87,7 @@ class LearnedPolicy:
 _TRAINABLE = {
     "crossformer": "CrossFormerModel",
     "mlp": "MLPModel",
+    "convbc": "ConvBCModel",
     "act": "ACTModel",
     "vint": "ViNTModel",
     "aligned": "AlignedModel",

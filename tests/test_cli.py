@@ -192,7 +192,7 @@ def test_configs_prints_parameter_counts():
     from crossformer_bench.policies import get_learned
 
     pairs = [("crossformer", "paper"), ("crossformer", "cpu"), ("mlp", "cpu"), ("act", "cpu")]
-    pairs += [("vint", "cpu"), ("aligned", "cpu")]
+    pairs += [("vint", "cpu"), ("aligned", "cpu"), ("convbc", "cpu")]
     for policy, config in pairs:
         learned = get_learned(policy)
         with torch.device("meta"):

@@ -5,7 +5,9 @@ windows and writes a run folder::
 
     run.json            the whole configuration (a resumed run must match it, steps aside)
     last/               the training state: model and optimizer as safetensors, state.json
-    best/               the checkpoint of the lowest validation action MSE (what ships)
+    best/               the checkpoint of the lowest validation action MSE (what ships), or
+                        with ``select_trials`` the best on the dev protocol (``selection``)
+    checkpoints/        with ``select_trials``: a checkpoint per validation, the candidates
     metrics.csv         step, wall time, split, metric, value: the learning curve as data
     learning_curve.png  training loss and validation MSE against steps
     tb/                 TensorBoard event files
@@ -20,6 +22,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import threading
 import time
 from dataclasses import asdict, dataclass
@@ -45,6 +48,7 @@ from crossformer_bench.training.batching import (
     to_model_batch,
     validation_batches,
 )
+from crossformer_bench.training.selection import CHECKPOINTS
 
 RUN_FILE = "run.json"
 METRICS_FILE = "metrics.csv"
@@ -58,6 +62,7 @@ NOT_IDENTITY = (
     "workers",
     "device",
     "out",
+    "select_trials",
 )
 
 
@@ -93,6 +98,10 @@ class TrainConfig:
     # and schedule: continue a shipped checkpoint where its run folder, and so ``--resume``, is
     # not at hand (another machine), or fine-tune it on another mixture.
     init_from: str | None = None
+    # Keep a checkpoint at every validation and, once the run ends, ship as ``best/`` the one of
+    # the highest success on this many ``dev`` episodes a row (``training.selection``) instead
+    # of the lowest validation MSE.
+    select_trials: int | None = None
 
     def __post_init__(self):
         if self.layout not in LAYOUTS:
@@ -102,6 +111,8 @@ class TrainConfig:
                 raise ValueError(f"TrainConfig.{name} = {getattr(self, name)}: must be >= 1")
         if self.warmup < 0 or self.lr <= 0 or self.workers < 0:
             raise ValueError("TrainConfig: warmup and workers must be >= 0 and lr > 0")
+        if self.select_trials is not None and self.select_trials < 2:
+            raise ValueError(f"TrainConfig.select_trials = {self.select_trials}: must be >= 2")
         if self.max_minutes is not None and self.max_minutes <= 0:
             raise ValueError(f"TrainConfig.max_minutes = {self.max_minutes}: must be > 0")
 
@@ -457,6 +468,17 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         "init_from": init,
     }
 
+    def write_checkpoint(path: Path, step: int, val_mse: float, wall: float) -> None:
+        save_checkpoint(
+            path,
+            policy=cfg.policy,
+            model_config=model_cfg.to_dict(),
+            state_dict=model.state_dict(),
+            stats=stats,
+            language=language,
+            extra={**meta_extra, "step": step, "val_mse": val_mse, "train_wall_s": round(wall, 1)},
+        )
+
     def save_last(step):
         state.update(step=step, wall_s=wall0 + time.perf_counter() - t0)
         _save_state(out / "last", model, optimizer, scheduler, state)
@@ -499,20 +521,9 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
                 best = state["best_val_mse"]
                 if best is None or val["mse"] < best:
                     state.update(best_val_mse=val["mse"], best_step=step)
-                    save_checkpoint(
-                        out / "best",
-                        policy=cfg.policy,
-                        model_config=model_cfg.to_dict(),
-                        state_dict=model.state_dict(),
-                        stats=stats,
-                        language=language,
-                        extra={
-                            **meta_extra,
-                            "step": step,
-                            "val_mse": val["mse"],
-                            "train_wall_s": round(wall, 1),
-                        },
-                    )
+                    write_checkpoint(out / "best", step, val["mse"], wall)
+                if cfg.select_trials:
+                    write_checkpoint(out / CHECKPOINTS / f"step_{step:06d}", step, val["mse"], wall)
                 plot_learning_curve(out)
                 bar.write(
                     f"step {step}: val mse {val['mse']:.4f} (best {state['best_val_mse']:.4f} "
@@ -531,4 +542,9 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         if step > start_step:
             save_last(step)
         log.close()
+    if cfg.select_trials:
+        from crossformer_bench.training.selection import select_checkpoint
+
+        choice = select_checkpoint(out, cfg.select_trials, workers=min(2, os.cpu_count() or 1))
+        print(f"best/: step {choice['step']}, {choice['by']} {choice['score']}")
     return out

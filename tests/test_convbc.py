@@ -1,0 +1,208 @@
+"""The conv BC policy: shapes per head, what the task masks let through, overfitting a fixed
+batch, the shared trainer and checkpoint round trip (act alone equals act among K), refusals."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from crossformer_bench import spec
+from crossformer_bench.data.generate import GenerateConfig, generate
+from crossformer_bench.policies import make_policy
+from crossformer_bench.policies.base import act_batch
+from crossformer_bench.policies.checkpoint import CheckpointError
+from crossformer_bench.policies.convbc.configuration import GOAL_VIEWS, ConvBCConfig, get_config
+from crossformer_bench.policies.convbc.modeling import ConvBCModel
+from crossformer_bench.policies.convbc.policy import ConvBCPolicy
+from crossformer_bench.policies.crossformer.configuration import get_config as crossformer_config
+from crossformer_bench.policies.crossformer.modeling import example_batch
+from crossformer_bench.training import TrainConfig, train
+
+CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
+MUSHROOM = "CrossFormer/WidowX-MushroomInPot-v0"
+
+
+def _batch(embodiment: str, window: int = 2, seed: int = 0) -> dict:
+    return example_batch(crossformer_config("tiny", window=window), embodiment, 4, seed)
+
+
+def test_every_camera_head_predicts_its_whole_chunk():
+    model = ConvBCModel(get_config("tiny")).eval()
+    for emb in ("WidowX", "ALOHA", "LoCoBot"):
+        head = spec.EMBODIMENTS[emb].head
+        out = model.predict(_batch(emb))
+        assert list(out) == [head]
+        assert out[head].shape == (4, 1, spec.HEADS[head].chunk, spec.HEADS[head].action_dim)
+    assert GOAL_VIEWS == {spec.IMAGE_PRIMARY, spec.IMAGE_NAV}
+
+
+def test_masked_instructions_and_goals_are_not_read():
+    """A masked goal image or instruction changes nothing, an unmasked one does; ALOHA, whose
+    tasks never give a goal, reads its instruction whatever the windows' mask drop says."""
+    model = ConvBCModel(get_config("tiny")).eval()
+    batch = _batch("WidowX")
+    task = batch["task"]
+    with torch.no_grad():
+        base = model.predict(batch)["single_arm"]
+        task["pad_mask_dict"][spec.IMAGE_PRIMARY][:] = False
+        no_goal = model.predict(batch)["single_arm"]
+        task[spec.IMAGE_PRIMARY] = 255 - task[spec.IMAGE_PRIMARY]
+        assert torch.equal(no_goal, model.predict(batch)["single_arm"])
+        assert not torch.equal(base, no_goal)
+        task["pad_mask_dict"][spec.LANGUAGE_INSTRUCTION][:] = False
+        blind = model.predict(batch)["single_arm"]
+        task["language_embedding"] = task["language_embedding"] + 1.0
+        assert torch.equal(blind, model.predict(batch)["single_arm"])
+        aloha = _batch("ALOHA")
+        aloha["task"]["pad_mask_dict"][spec.LANGUAGE_INSTRUCTION][:] = False
+        before = model.predict(aloha)["bimanual"]
+        aloha["task"]["language_embedding"] = aloha["task"]["language_embedding"] + 1.0
+        assert not torch.equal(before, model.predict(aloha)["bimanual"])
+
+
+def test_a_tiny_convbc_overfits_a_fixed_batch():
+    torch.manual_seed(0)
+    model = ConvBCModel(get_config("tiny", heads=("single_arm",)))
+    batch = _batch("WidowX")
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    first = None
+    for _ in range(150):
+        loss, _ = model(batch)
+        first = float(loss.detach()) if first is None else first
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert float(loss.detach()) < 0.2 * first
+
+
+def test_config_validates_and_round_trips():
+    cfg = get_config("cpu")
+    assert ConvBCConfig.from_dict(cfg.to_dict()) == cfg
+    assert get_config("tiny", widths=[8, 16]).widths == (8, 16)
+    with pytest.raises(ValueError, match="heads"):
+        get_config("tiny", heads=("quadruped",))
+    with pytest.raises(ValueError, match="groups"):
+        get_config("tiny", groups=3)
+    with pytest.raises(ValueError, match="image_size"):
+        get_config("tiny", image_size=18)
+    with pytest.raises(ValueError, match="unknown ConvBC config fields"):
+        get_config("tiny", depth=3)
+    with pytest.raises(ValueError, match="unknown fields"):
+        ConvBCConfig.from_dict({**cfg.to_dict(), "extra": 1})
+
+
+@pytest.fixture(scope="module")
+def widowx_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("data")
+    generate(GenerateConfig("widowx_sim", 4, image_size=16), root / "widowx_sim")
+    out = tmp_path_factory.mktemp("run") / "convbc"
+    cfg = TrainConfig(
+        out=str(out),
+        data=str(root),
+        policy="convbc",
+        config="tiny",
+        mixture="single:widowx_sim",
+        steps=10,
+        batch_size=8,
+        warmup=2,
+        val_every=5,
+        val_batches=1,
+        log_every=5,
+        workers=0,
+        model_overrides=(("heads", ("single_arm",)),),
+    )
+    train(cfg)
+    return cfg
+
+
+def test_trained_convbc_acts_the_same_alone_and_among_k(widowx_run):
+    """From its checkpoint: the whole 4-step chunk runs, a goal-image row is served, and K envs
+    in one forward get the bits each gets alone (``batch_invariance``)."""
+    ckpt = f"{widowx_run.out}/best"
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        envs = [gym.make(env_id, image_size=16) for env_id in (CARROT, CARROT, MUSHROOM)]
+        alone = [make_policy("convbc", env, checkpoint=ckpt) for env in envs]
+        batched = [ConvBCPolicy(env, ckpt) for env in envs]
+        assert alone[0].chunk_execution() == {"mode": "receding", "execute": None}
+        obs = []
+        for i, (env, a, b) in enumerate(zip(envs, alone, batched, strict=True)):
+            o, info = env.reset(seed=i)
+            a.reset(info["task"], seed=i)
+            b.reset(info["task"], seed=i)
+            obs.append(o)
+        assert spec.IMAGE_PRIMARY in info["task"]  # the mushroom row gives a goal image
+        for _ in range(3):
+            want = [p.act(o) for p, o in zip(alone, obs, strict=True)]
+            got = act_batch(batched[:2], obs[:2]) + act_batch(batched[2:], obs[2:])
+            for a, b in zip(want, got, strict=True):
+                assert a.shape == (4, 7)
+                np.testing.assert_array_equal(a, b)
+            obs = [env.step(w[0])[0] for env, w in zip(envs, want, strict=True)]
+    finally:
+        torch.set_num_threads(threads)
+        for env in envs:
+            env.close()
+
+
+def test_convbc_refuses_other_checkpoints_heads_and_image_sizes(widowx_run):
+    ckpt = f"{widowx_run.out}/best"
+    env = gym.make("CrossFormer/ALOHA-Uncap-v0", image_size=16)
+    with pytest.raises(ValueError, match="no 'bimanual' head"):
+        ConvBCPolicy(env, ckpt)
+    env.close()
+    env = gym.make(CARROT, image_size=32)
+    with pytest.raises(ValueError, match="trained at 16 px"):
+        ConvBCPolicy(env, ckpt)
+    env.close()
+    from crossformer_bench.policies.mlp.policy import MLPPolicy
+
+    env = gym.make("CrossFormer/Go1-Walk-v0", max_episode_steps=5)
+    with pytest.raises(CheckpointError, match="policy 'convbc', not 'mlp'"):
+        MLPPolicy(env, ckpt)
+    env.close()
+
+
+def test_select_trials_ships_the_checkpoint_of_the_best_dev_success(widowx_run, tmp_path):
+    """With ``select_trials`` every validation keeps a checkpoint, each is scored on the dev
+    protocol's seeds over the dataset's four WidowX rows, and ``best/`` is the winner, saying so;
+    ``select`` reruns the choice from the kept episodes."""
+    import csv
+
+    from crossformer_bench.policies.checkpoint import load_checkpoint
+    from crossformer_bench.training.selection import dataset_rows, kept_checkpoints
+
+    cfg = TrainConfig(
+        **{**widowx_run.__dict__, "out": str(tmp_path / "run"), "steps": 4, "val_every": 2}
+        | {"select_trials": 2}
+    )
+    run = train(cfg)
+    assert [p.name for p in kept_checkpoints(run)] == ["step_000002", "step_000004"]
+    rows = dataset_rows(["widowx_sim"])
+    assert len(rows) == 4 and {r.embodiment for r in rows} == {"WidowX"}
+    with (run / "selection.csv").open() as f:
+        table = list(csv.DictReader(f))
+    assert len(table) == 2 * 4 and {r["trials"] for r in table} == {"2"}
+    means = {s: sum(float(r["score"]) for r in table if r["step"] == s) / 4 for s in ("2", "4")}
+    chosen = load_checkpoint(run / "best").meta
+    assert chosen["selected_by"]["protocol"] == "dev"
+    assert chosen["step"] == max((m, int(s)) for s, m in means.items())[1]
+    episodes = (run / "selection" / "step_000002" / "episodes.jsonl").read_text().splitlines()
+    seeds = sorted({json.loads(e)["seed"] for e in episodes})
+    assert seeds == [2_000_000, 2_000_001]
+    from typer.testing import CliRunner
+
+    from crossformer_bench.cli import app
+
+    result = CliRunner().invoke(app, ["select", str(run), "--trials", "2"])
+    assert result.exit_code == 0, result.output
+    assert "best/: step" in result.output
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    result = CliRunner().invoke(app, ["select", str(empty)])
+    assert result.exit_code == 1 and "no kept checkpoints" in " ".join(result.output.split())
