@@ -376,8 +376,10 @@ def evaluate_cmd(
             f"{protocol!r}: {', '.join(unmet)}"
         )
     else:
+        from crossformer_bench.evaluation.machine import run_isa
+
         leaderboard.write_submission(
-            out / "submission.csv", results, config, name or out.name, ENVS
+            out / "submission.csv", results, config, name or out.name, ENVS, cpu=run_isa(out)
         )
     console.print(Markdown(table))
     console.print(
@@ -594,6 +596,42 @@ def select_cmd(
     console.print(
         f"{run}/best/: step {choice['step']}, {choice['by']} {choice['score']} "
         f"({len(choice['rows'])} rows x {trials}; {run}/selection.csv)"
+    )
+
+
+@app.command("audit")
+def audit_cmd(
+    run: Annotated[Path, typer.Argument(exists=True, help="An evaluation run folder.")],
+    episodes: Annotated[int, typer.Option(min=1, help="Recorded episodes to re-run.")] = 24,
+    workers: Annotated[int, typer.Option(min=1, help="Parallel workers.")] = 1,
+    envs_per_worker: Annotated[int, typer.Option(min=1, help="Episodes a worker batches.")] = 1,
+) -> None:
+    """Re-run a sample of a recorded run's episodes here: exact matches and a paired test."""
+    from crossformer_bench.evaluation.audit import audit_run
+    from crossformer_bench.evaluation.runner import EpisodeLogError
+
+    try:
+        report = audit_run(run, episodes, workers=workers, envs_per_worker=envs_per_worker)
+    except (ValueError, EpisodeLogError) as e:
+        err_console.print(f"[red]error:[/] {e}")
+        raise typer.Exit(1) from None
+    table = Table(title=f"audit of {run}: {report['exact']} of {report['episodes']} exact")
+    for col in ("env", "episodes", "exact", "recorded", "re-run", "paired p"):
+        table.add_column(col, no_wrap=True)
+    for r in report["rows"]:
+        table.add_row(
+            r["env_id"],
+            str(r["episodes"]),
+            str(r["exact"]),
+            f"{r['recorded']:.2f}",
+            f"{r['rerun']:.2f}",
+            f"{r['p_value']:.3f}",
+        )
+    console.print(table)
+    verdict = "consistent with" if report["consistent"] else "NOT consistent with"
+    console.print(
+        f"Scores here are {verdict} the record (paired test, alpha {report['alpha']}); "
+        f"{run}/audit/audit.json"
     )
 
 

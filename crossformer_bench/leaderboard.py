@@ -11,6 +11,7 @@ import csv
 import datetime
 import io
 import math
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -39,9 +40,17 @@ COLUMNS = (
     "benchmark_version",
     "date",
     "localizer",
+    "cpu",
 )
 # Columns a file may leave out (older submissions): a missing one reads as empty.
-OPTIONAL_COLUMNS = ("localizer",)
+OPTIONAL_COLUMNS = ("localizer", "cpu")
+# The kinds of CPU that recorded a run (``evaluation.machine.run_isa``: vendor and vector
+# instruction set, ``intel-avx512``, joined by ``+``): MKL and oneDNN pick kernels by them, so a
+# learned policy's episodes can differ between kinds; empty for rows recorded before the board
+# said.
+CPU_KIND = re.compile(
+    r"((intel|amd|other)-(avx512|avx2|other))(\+(intel|amd|other)-(avx512|avx2|other))*"
+)
 # Columns every row of one submission must agree on: a submission is one evaluation run.
 RUN_COLUMNS = ("policy", "checkpoint", "protocol", "image_size", "benchmark_version", "localizer")
 # Where a navigation row's localisation came from: empty for the ground truth (the default),
@@ -57,9 +66,13 @@ class SubmissionError(ValueError):
 
 
 def submission_rows(
-    results: Sequence[TaskResult], config: RunConfig, submission: str, date: str | None = None
+    results: Sequence[TaskResult],
+    config: RunConfig,
+    submission: str,
+    date: str | None = None,
+    cpu: str = "",
 ) -> list[dict[str, str]]:
-    """The CSV rows (as strings) for the results of one run."""
+    """The CSV rows (as strings) for the results of one run (``cpu``: its ``CPU_KINDS``)."""
     date = date or datetime.date.today().isoformat()
     rows = []
     for r in results:
@@ -80,6 +93,7 @@ def submission_rows(
                 "benchmark_version": config.benchmark_version,
                 "date": date,
                 "localizer": config.localizer or "",
+                "cpu": cpu,
             }
         )
     return rows
@@ -91,12 +105,13 @@ def write_submission(
     config: RunConfig,
     submission: str,
     envs: Mapping[str, EnvSpec] = ENVS,
+    cpu: str = "",
 ) -> Path:
     """Write the submission CSV for ``results`` after validating it (``envs``: the known envs)."""
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()
-    writer.writerows(submission_rows(results, config, submission))
+    writer.writerows(submission_rows(results, config, submission, cpu=cpu))
     text = buf.getvalue()
     parse(text, str(path), envs)
     return atomic_write(path, text)
@@ -223,6 +238,8 @@ def _check_row(
         )
     if spec is None or protocol is None or problems:
         return row, problems
+    if row["cpu"] and not CPU_KIND.fullmatch(row["cpu"]):
+        problems.append(f"cpu must be empty or like intel-avx512 or amd-avx2, got {row['cpu']!r}")
     if row["localizer"] and spec.modality != TOPOLOGICAL_MAP:
         problems.append(f"localizer is for navigation envs only; {spec.id} has none")
 

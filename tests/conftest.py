@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 from toy_env import TOY_SPEC
 
 from crossformer_bench.evaluation import RunConfig, evaluate
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # Two workers on two cores: one torch intra-op thread each (torch reads this at import), or
+    # each worker's two threads oversubscribe the cores (the overfit test: 46 s at two threads
+    # beside other work, 13 s at one).
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
 @pytest.fixture

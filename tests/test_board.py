@@ -21,7 +21,7 @@ def _row(sub="a", policy="scripted", env=SPOON, score="0.75", trials="12", **kw)
     cells = dict(
         submission=sub, policy=policy, checkpoint="", env_id=env, protocol="paper",
         metric="success", trials=trials, score=score, ci_low="", ci_high="", image_size="128",
-        benchmark_version="0.1.0", date="2026-12-16", localizer="",
+        benchmark_version="0.1.0", date="2026-12-16", localizer="", cpu="",
     ) | kw  # fmt: skip
     return ",".join(cells[c] for c in COLUMNS)
 
@@ -203,3 +203,13 @@ def test_a_submission_names_a_checkpoint_inside_the_project_by_its_relative_path
     outside = RunConfig("act", "paper", checkpoint="/elsewhere/act_cpu")
     assert submission_rows([result], inside, "s")[0]["checkpoint"] == "assets/act_cpu"
     assert submission_rows([result], outside, "s")[0]["checkpoint"] == "/elsewhere/act_cpu"
+
+
+def test_the_cpu_column_names_a_cpu_kind_or_is_empty(tmp_path):
+    """The kind of CPU that recorded a row (vendor and instruction set) rides along to the board;
+    anything else in the column is refused by line."""
+    root = tmp_path / "board"
+    add(_file(tmp_path, _row("a", cpu="amd-avx2+intel-avx512")), root)
+    assert [r["cpu"] for r in read_board(root)] == ["amd-avx2+intel-avx512"]
+    with pytest.raises(SubmissionError, match=r"sub.csv:2: .*cpu must be empty or like"):
+        add(_file(tmp_path, _row("b", cpu="pentium")), root)

@@ -86,6 +86,7 @@ def test_evaluate_writes_every_output_and_resumes(monkeypatch, tmp_path):
     assert "Reach the target" in result.output and "1.00 (4)" in result.output
     assert {p.name for p in out.iterdir()} == {
         "run.json",
+        "machine.json",  # the CPU that recorded the episodes
         "episodes.jsonl",
         "results.md",
         "results.png",
@@ -96,6 +97,9 @@ def test_evaluate_writes_every_output_and_resumes(monkeypatch, tmp_path):
     assert [(r["submission"], r["env_id"], r["trials"], r["score"]) for r in rows] == [
         ("out", TOY_ID, 4, 1.0)
     ]
+    from crossformer_bench.evaluation.machine import isa_label, machine_info
+
+    assert {r["cpu"] for r in rows} == {isa_label(machine_info())}
     assert len((out / "episodes.jsonl").read_text().splitlines()) == 4
 
     result = _run(*args, "--image-size", "16")
@@ -140,7 +144,7 @@ def test_a_dev_protocol_run_writes_no_submission(monkeypatch, tmp_path):
 def test_leaderboard_validate_command(tmp_path):
     good = tmp_path / "good.csv"
     row = "s,random,,CrossFormer/WidowX-SpoonOnCloth-v0,paper,success,12,0,,,128,0.1.0,2025-01-31,"
-    good.write_text(",".join(leaderboard.COLUMNS) + "\n" + row + "\n")
+    good.write_text(",".join(leaderboard.COLUMNS[:-1]) + "\n" + row + "\n")
     bad = tmp_path / "bad.csv"
     bad.write_text(good.read_text().replace(",12,", ",11,"))
     assert _run("leaderboard", "validate", str(good)).exit_code == 0

@@ -10,7 +10,7 @@ from crossformer_bench.leaderboard import COLUMNS, SubmissionError, validate, wr
 from crossformer_bench.spec import ENVS
 
 SPOON, GO1 = "CrossFormer/WidowX-SpoonOnCloth-v0", "CrossFormer/Go1-Walk-v0"
-HEADER = ",".join(COLUMNS)
+HEADER = ",".join(c for c in COLUMNS if c != "cpu")  # an optional column left out
 GOOD = f"sub,scripted,,{SPOON},paper,success,12,0.75,,,128,0.1.0,2025-01-31,"
 # Same submission, another env, but a different image size: not one run.
 OTHER_RUN = GOOD.replace(SPOON, "CrossFormer/WidowX-CarrotOnPlate-v0").replace(",128,", ",64,")
@@ -93,7 +93,7 @@ def test_malformed_submissions_are_refused(tmp_path, rows, header, problem):
 
 
 def test_a_file_without_the_optional_localizer_column_reads_as_ground_truth(tmp_path):
-    header = ",".join(c for c in COLUMNS if c != "localizer")
+    header = ",".join(c for c in COLUMNS if c not in ("localizer", "cpu"))
     rows = validate(_write(tmp_path, GOOD.removesuffix(","), header=header))
     assert rows[0]["localizer"] == ""
     nav = GOOD.replace(SPOON, "CrossFormer/LoCoBot-Cornering-v0").replace(",12,", ",2,")

@@ -25,6 +25,7 @@ import gymnasium as gym
 from filelock import FileLock, Timeout
 
 from crossformer_bench import __version__
+from crossformer_bench.evaluation.machine import record_machine
 from crossformer_bench.evaluation.protocol import Protocol, get_protocol
 from crossformer_bench.fileio import atomic_write, config_diff
 from crossformer_bench.parallel import check_backend, run_jobs
@@ -257,6 +258,8 @@ def _run_plan(
     rec = None if record is None else str(record)
     jobs = [Job(spec, seed, config, rec) for spec, seed in pairs if (spec.id, seed) not in done]
     total, count = len(pairs), len(pairs) - len(jobs)
+    if jobs:
+        record_machine(out_dir)
     if progress:
         progress(count, total)
     with log.open("a", encoding="utf-8") as f:
