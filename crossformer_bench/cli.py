@@ -515,6 +515,13 @@ def train_cmd(
         Path | None,
         typer.Option(help="Start from this checkpoint's weights (same config), new optimizer."),
     ] = None,
+    augment: Annotated[
+        str,
+        typer.Option(
+            help="Image augmentation: crop (random resized crop, colour jitter), shift (whole "
+            "pixels, up to 4) or none."
+        ),
+    ] = "crop",
     select_trials: Annotated[
         int | None,
         typer.Option(
@@ -558,6 +565,7 @@ def train_cmd(
             init_from=None if init_from is None else str(init_from),
             model_overrides=overrides,
             select_trials=select_trials,
+            augment=augment,
         )
         run = train(cfg, resume=resume)
     except (ValueError, FileExistsError, FileNotFoundError, DatasetError) as e:

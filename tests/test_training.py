@@ -175,6 +175,32 @@ def test_augmentation_keeps_shapes_and_range_and_treats_time_alike():
     assert not torch.allclose(x[:, 0], frame[:, 0].float() / 255)
 
 
+def test_shift_augmentation_moves_whole_pixels_alike_in_every_frame_and_goal():
+    g = torch.Generator().manual_seed(1)
+    frame = torch.randint(0, 256, (6, 1, 16, 16, 3), dtype=torch.uint8)
+    batch = {
+        "observation": {"image_primary": frame.repeat(1, 2, 1, 1, 1)},
+        "task": {"image_primary": frame[:, 0]},
+    }
+    augment_images(batch, g, mode="shift")
+    x = batch["observation"]["image_primary"]
+    assert torch.equal(x[:, 0], x[:, 1]) and torch.equal(x[:, 0], batch["task"]["image_primary"])
+    src = frame[:, 0].float() / 255
+    moved = 0
+    for i in range(6):  # each image is its source translated by (dy, dx), edges replicated
+        found = [
+            (dy, dx)
+            for dy in range(-4, 5)
+            for dx in range(-4, 5)
+            if torch.allclose(
+                x[i, 0, 4:-4, 4:-4], src[i, 4 + dy : 12 + dy, 4 + dx : 12 + dx], atol=1e-5
+            )
+        ]
+        assert len(found) == 1, i
+        moved += found[0] != (0, 0)
+    assert moved >= 4
+
+
 def test_trained_policy_runs_in_the_evaluation_runner(run, tmp_path):
     ckpt = f"{run.out}/best"
     assert CrossFormerPolicy.checkpoint_image_size(ckpt) == 16

@@ -28,6 +28,11 @@ from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.policies.torch_utils import to_device
 
 LAYOUTS = ("per_head", "padded")
+# Image augmentations (``augment_images``): ``crop``, a random resized crop with colour jitter
+# (Octo's); ``shift``, a random translation by whole pixels, edges replicated (DrQ's, which the
+# reference conv BC policies train with); ``none``.
+AUGMENTATIONS = ("crop", "shift", "none")
+SHIFT_PIXELS = 4
 _GRAY = torch.tensor([0.299, 0.587, 0.114])  # ITU-R 601 luma weights
 
 
@@ -84,9 +89,17 @@ class TrainingBatches(Dataset):
     """
 
     def __init__(
-        self, windows: TrainingWindows, sampler: MixtureBatchSampler, augment_seed: int | None
+        self,
+        windows: TrainingWindows,
+        sampler: MixtureBatchSampler,
+        augment_seed: int | None,
+        augment: str = "crop",
     ):
-        self.windows, self.sampler, self.augment_seed = windows, sampler, augment_seed
+        if augment not in AUGMENTATIONS:
+            raise ValueError(f"augment must be one of {AUGMENTATIONS}, got {augment!r}")
+        self.windows, self.sampler = windows, sampler
+        self.augment_seed = None if augment == "none" else augment_seed
+        self.augment = augment
 
     def __len__(self) -> int:
         return len(self.sampler)
@@ -96,7 +109,7 @@ class TrainingBatches(Dataset):
         batch = collate_windows([self.windows[j] for j in self.sampler.batch(k)])
         if self.augment_seed is not None:
             seed = int(np.random.SeedSequence((self.augment_seed, k)).generate_state(1)[0])
-            augment_images(batch, torch.Generator().manual_seed(seed))
+            augment_images(batch, torch.Generator().manual_seed(seed), mode=self.augment)
         return batch
 
 
@@ -113,8 +126,13 @@ def validation_batches(
     return out
 
 
-def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), jitter=0.2) -> None:
-    """Random resized crop and colour jitter (brightness, contrast, saturation), in place.
+def augment_images(
+    batch: dict, generator: torch.Generator, scale=(0.8, 1.0), jitter=0.2, mode: str = "crop"
+) -> None:
+    """Random resized crop and colour jitter (brightness, contrast, saturation), in place; with
+    ``mode="shift"`` a random translation by up to ``SHIFT_PIXELS`` whole pixels instead (the
+    image neither rescaled nor recoloured: pixel values are copied, to float rounding, edges
+    replicated).
 
     Images become floats in [0, 1]. Each sample draws one crop and one jitter, applied alike to
     every timestep of a view, its goal image and its future frame (``future_<view>``, a distance
@@ -131,17 +149,29 @@ def augment_images(batch: dict, generator: torch.Generator, scale=(0.8, 1.0), ji
         frames = torch.cat([obs[key], *(task[k][:, None] for k in goals)], 1)  # (B, n, H, W, 3)
         b, n, h, wd, _ = frames.shape
         imgs = frames.permute(0, 1, 4, 2, 3).reshape(b, n * 3, h, wd).float().div_(255.0)
-        s = torch.empty(b).uniform_(*scale, generator=generator).sqrt()
-        ratio = torch.empty(b).uniform_(math.log(0.9), math.log(1.1), generator=generator).exp()
-        sx, sy = (s * ratio.sqrt()).clamp(max=1.0), (s / ratio.sqrt()).clamp(max=1.0)
-        tx = (torch.rand(b, generator=generator) * 2 - 1) * (1 - sx)
-        ty = (torch.rand(b, generator=generator) * 2 - 1) * (1 - sy)
+        if mode == "shift":
+            sx = sy = torch.ones(b)
+            k = torch.randint(-SHIFT_PIXELS, SHIFT_PIXELS + 1, (2, b), generator=generator)
+            tx, ty = k[0] * (2.0 / wd), k[1] * (2.0 / h)
+        else:
+            s = torch.empty(b).uniform_(*scale, generator=generator).sqrt()
+            ratio = torch.empty(b).uniform_(math.log(0.9), math.log(1.1), generator=generator)
+            ratio = ratio.exp()
+            sx, sy = (s * ratio.sqrt()).clamp(max=1.0), (s / ratio.sqrt()).clamp(max=1.0)
+            tx = (torch.rand(b, generator=generator) * 2 - 1) * (1 - sx)
+            ty = (torch.rand(b, generator=generator) * 2 - 1) * (1 - sy)
         theta = torch.zeros(b, 2, 3)
         theta[:, 0, 0], theta[:, 0, 2], theta[:, 1, 1], theta[:, 1, 2] = sx, tx, sy, ty
         grid = F.affine_grid(theta, [b, n * 3, h, wd], align_corners=False)
         imgs = F.grid_sample(
             imgs, grid, mode="bilinear", padding_mode="border", align_corners=False
         ).view(b, n, 3, h, wd)
+        if mode == "shift":
+            imgs = imgs.permute(0, 1, 3, 4, 2)
+            obs[key] = imgs[:, :w]
+            for i, k in enumerate(goals):
+                task[k] = imgs[:, w + i]
+            continue
         bright, contrast, sat = (1 + (torch.rand(3, b, generator=generator) * 2 - 1) * jitter)[
             :, :, None, None, None, None
         ]

@@ -13,8 +13,8 @@ windows and writes a run folder::
     tb/                 TensorBoard event files
 
 AdamW, linear warmup then inverse-square-root decay, weight decay, gradient clipping, random
-resized crop and colour jitter. CUDA when present (bfloat16 autocast there), the CPU otherwise,
-with the same code. ``resume=True`` continues from ``last/``.
+resized crop and colour jitter (or whole-pixel shifts: ``augment``). CUDA when present (bfloat16
+autocast there), the CPU otherwise, with the same code. ``resume=True`` continues from ``last/``.
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ from crossformer_bench.fileio import atomic_dir, atomic_write, config_diff
 from crossformer_bench.policies.checkpoint import load_checkpoint, load_weights, save_checkpoint
 from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.training.batching import (
+    AUGMENTATIONS,
     LAYOUTS,
     MixtureBatchSampler,
     TrainingBatches,
@@ -89,7 +90,7 @@ class TrainConfig:
     workers: int = 1
     seed: int = 0
     device: str = "auto"
-    augment: bool = True
+    augment: str = "crop"  # ``batching.AUGMENTATIONS``
     model_overrides: tuple[tuple[str, Any], ...] = ()
     # Stop (validating first) once the run's training wall time passes this, whatever the step:
     # "20 CPU minutes" of training on a machine whose speed differs by head and by load.
@@ -109,6 +110,10 @@ class TrainConfig:
         for name in ("steps", "batch_size", "val_every", "val_batches", "log_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"TrainConfig.{name} = {getattr(self, name)}: must be >= 1")
+        if self.augment not in AUGMENTATIONS:
+            raise ValueError(
+                f"TrainConfig.augment = {self.augment!r}: must be one of {AUGMENTATIONS}"
+            )
         if self.warmup < 0 or self.lr <= 0 or self.workers < 0:
             raise ValueError("TrainConfig: warmup and workers must be >= 0 and lr > 0")
         if self.select_trials is not None and self.select_trials < 2:
@@ -444,7 +449,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
 
     def loader(windows, seed, start, stop, workers):
         sampler = MixtureBatchSampler(windows, cfg.batch_size, cfg.layout, seed, start, stop)
-        batches = TrainingBatches(windows, sampler, seed * 7919 if cfg.augment else None)
+        batches = TrainingBatches(windows, sampler, seed * 7919, cfg.augment)
         return DataLoader(batches, batch_size=None, num_workers=workers, persistent_workers=False)
 
     # The same number of fixed batches of every head (by weight a few batches would miss a
