@@ -52,6 +52,13 @@ TINY = {
         ["--data", "{data}", "--episodes", "2", "--steps", "2", "--config", "tiny"],
         "mean R^2 of the TCP motion",
     ),
+    "gpu_recipe.py": (
+        ["--out", "{data}/gpu", "--mixture", "single:widowx_sim", "--policy", "convbc"]
+        + ["--config", "tiny", "--episodes-scale", "0.005", "--image-size", "16", "--steps", "4"]
+        + ["--minutes", "1", "--batch-size", "4", "--workers", "1", "--loader-workers", "0"]
+        + ["--device", "cpu", "--val-every", "2"],
+        '"largest_file_mib"',
+    ),
     "remote_latency.py": (["--calls", "3", "--image-size", "16"], "remote / in process"),
     "rollout_digests.py": (
         ["--out", "{data}/digests.json", "--max-steps", "2", "--size", "16", CARROT],
