@@ -5,8 +5,9 @@ Usage: ``python bench/reference_bc.py --data data/crossformer_paper [--root runs
 [--families widowx_sim franka_sim ...] [--minutes 20] [--steps 3000] [--mlp-steps 3000]
 [--trials 24] [--go1-trials 2] [--workers 2]``. For each family (a sim dataset of the generated
 ``--data`` folder) it trains a small policy on that dataset alone (``single:<dataset>``, seed
-0): the CrossFormer CPU config where the rows need vision (``--steps`` steps or ``--minutes``
-of training, whichever ends first: ALOHA's three views make its steps the slowest), the proprio
+0): the conv BC policy (``convbc``, its one head) where the rows need vision (``--steps``
+steps or ``--minutes`` of training, whichever ends first: ALOHA's three views make its steps the
+slowest), the proprio
 MLP (``mlp``, its one head: 0.56M parameters for Go1, the size the headroom issue calibrated
 the Go1 row with) where the observation is proprio alone (``--mlp-steps``). It evaluates the
 best checkpoint on its embodiment's evaluated rows (both Go1 rows for either Go1 family; for a
@@ -55,9 +56,9 @@ def family_rows(family: str) -> list[spec.EnvSpec]:
 def reference_model(family: str, args) -> tuple[str, str, int, tuple]:
     """(policy, config, steps, model overrides) of ``family``'s reference BC policy."""
     emb = spec.EMBODIMENTS[DATASETS[family].embodiment]
-    if emb.cameras:
-        return "crossformer", args.config, args.steps, ()
     overrides = (("heads", (emb.head,)), ("image_size", args.image_size))
+    if emb.cameras:
+        return "convbc", args.config, args.steps, overrides
     return "mlp", "cpu", args.mlp_steps, overrides
 
 
@@ -103,7 +104,7 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=Path("data/crossformer_paper"))
     parser.add_argument("--root", type=Path, default=Path("runs/reference_bc"))
     parser.add_argument("--families", nargs="+", default=list(FAMILIES), choices=FAMILIES)
-    parser.add_argument("--steps", type=int, default=3000, help="CrossFormer steps a family")
+    parser.add_argument("--steps", type=int, default=3000, help="conv BC steps a family")
     parser.add_argument(
         "--minutes", type=float, default=20.0, help="training wall-time budget a family"
     )

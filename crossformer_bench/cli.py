@@ -49,7 +49,7 @@ leaderboard_app = typer.Typer(
 app.add_typer(leaderboard_app, name="leaderboard")
 # Piped output (CI logs, files) gets a wide console so tables keep whole ids and words.
 console = Console(width=None if sys.stdout.isatty() else 160)
-err_console = Console(stderr=True)
+err_console = Console(stderr=True, width=None if sys.stderr.isatty() else 160)
 
 
 @app.command("list")
