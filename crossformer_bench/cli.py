@@ -494,6 +494,9 @@ def train_cmd(
     batch_size: Annotated[int, typer.Option(min=1)] = 32,
     lr: Annotated[float, typer.Option(min=0.0, help="Peak learning rate.")] = 3e-4,
     warmup: Annotated[int, typer.Option(min=0, help="Linear warmup steps.")] = 1000,
+    schedule: Annotated[
+        str, typer.Option(help="After warmup: rsqrt (the paper's decay) or constant.")
+    ] = "rsqrt",
     layout: Annotated[
         str, typer.Option(help="per_head (one head a batch) or padded (every group a sample).")
     ] = "per_head",
@@ -555,6 +558,7 @@ def train_cmd(
             batch_size=batch_size,
             lr=lr,
             warmup=warmup,
+            schedule=schedule,
             layout=layout,
             val_every=val_every,
             checkpoint_minutes=checkpoint_minutes,

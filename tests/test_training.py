@@ -157,6 +157,10 @@ def test_lr_schedule_warms_up_then_decays_as_rsqrt():
     f = lr_lambda(100)
     assert f(0) == pytest.approx(0.01) and f(98) == pytest.approx(0.99)
     assert f(99) == pytest.approx(1.0) and f(399) == pytest.approx(0.5)
+    flat = lr_lambda(100, "constant")
+    assert flat(49) == pytest.approx(0.5) and flat(99) == flat(10_000) == 1.0
+    with pytest.raises(ValueError, match="schedule"):
+        TrainConfig(out="x", data="y", schedule="cosine")
 
 
 def test_augmentation_keeps_shapes_and_range_and_treats_time_alike():

@@ -12,9 +12,10 @@ windows and writes a run folder::
     learning_curve.png  training loss and validation MSE against steps
     tb/                 TensorBoard event files
 
-AdamW, linear warmup then inverse-square-root decay, weight decay, gradient clipping, random
-resized crop and colour jitter (or whole-pixel shifts: ``augment``). CUDA when present (bfloat16
-autocast there), the CPU otherwise, with the same code. ``resume=True`` continues from ``last/``.
+AdamW, linear warmup then inverse-square-root decay (or a constant rate), weight decay, gradient
+clipping, random resized crop and colour jitter (or whole-pixel shifts: ``augment``). CUDA when
+present (bfloat16 autocast there), the CPU otherwise, with the same code. ``resume=True``
+continues from ``last/``.
 """
 
 from __future__ import annotations
@@ -80,6 +81,7 @@ class TrainConfig:
     batch_size: int = 32
     lr: float = 3e-4
     warmup: int = 1000
+    schedule: str = "rsqrt"  # ``SCHEDULES``
     weight_decay: float = 0.1
     grad_clip: float = 1.0
     layout: str = "per_head"
@@ -113,6 +115,10 @@ class TrainConfig:
         if self.augment not in AUGMENTATIONS:
             raise ValueError(
                 f"TrainConfig.augment = {self.augment!r}: must be one of {AUGMENTATIONS}"
+            )
+        if self.schedule not in SCHEDULES:
+            raise ValueError(
+                f"TrainConfig.schedule = {self.schedule!r}: must be one of {SCHEDULES}"
             )
         if self.warmup < 0 or self.lr <= 0 or self.workers < 0:
             raise ValueError("TrainConfig: warmup and workers must be >= 0 and lr > 0")
@@ -156,14 +162,18 @@ def single_dataset_run(
     )
 
 
-def lr_lambda(warmup: int):
-    """Linear warmup to 1, then ``sqrt(warmup / step)`` (the paper's reciprocal square root)."""
+SCHEDULES = ("rsqrt", "constant")
+
+
+def lr_lambda(warmup: int, schedule: str = "rsqrt"):
+    """Linear warmup to 1, then ``sqrt(warmup / step)`` (``rsqrt``: the paper's reciprocal square
+    root) or 1 (``constant``: a run cut by ``max_minutes`` has no known end to anneal to)."""
 
     def f(step: int) -> float:
         s = step + 1
         if warmup and s < warmup:
             return s / warmup
-        return math.sqrt(max(warmup, 1) / s)
+        return 1.0 if schedule == "constant" else math.sqrt(max(warmup, 1) / s)
 
     return f
 
@@ -419,7 +429,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         ],
         lr=cfg.lr,
     )
-    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(cfg.warmup))
+    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(cfg.warmup, cfg.schedule))
     state = {"step": 0, "best_val_mse": None, "best_step": None, "wall_s": 0.0}
     init = None  # where the weights started: run.json's record, kept in every checkpoint
     if resume:
