@@ -1,12 +1,16 @@
-"""Training speed of the CrossFormer model: the paper's padded layout against per-head batches.
+"""Training speed of the CrossFormer model: the paper's padded layout against per-head batches,
+and against other learned policies.
 
-Usage: ``python bench/train_speed.py data/crossformer_paper [--config cpu] [--steps 20]``.
+Usage: ``python bench/train_speed.py data/crossformer_paper [--config cpu] [--steps 20]
+[--against convbc:cpu ...]``.
 Runs whole training steps (loading, augmentation, forward, backward, AdamW) in both layouts of
 ``crossformer_bench.training.batching`` on the same data, one after the other in this run, and
 prints samples/s for each and their ratio; ``--workers 0 1`` also compares building the batches
 in the training process against a loader worker. The padded layout gives every sample every
 token group (the paper pads to all of them, masked); per-head batches build only the drawn
-head's groups.
+head's groups. ``--against POLICY:CONFIG`` measures those policies too, per-head batches on
+the same data and batch size in the same run, and prints their rate over the CrossFormer's
+(``--mixture single:widowx_sim`` measures single-arm windows alone).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from pathlib import Path
 import torch
 from torch.utils.data import DataLoader
 
+from crossformer_bench.data.datasets import DATASETS
 from crossformer_bench.data.format import dataset_roots
 from crossformer_bench.data.mixture import get_mixture
 from crossformer_bench.data.windows import TrainingWindows
@@ -32,9 +37,11 @@ from crossformer_bench.training.batching import (
 from crossformer_bench.training.trainer import dataset_instructions
 
 
-def measure(windows, language, config, layout, steps, batch, workers, warmup=3) -> float:
+def measure(
+    windows, language, config, layout, steps, batch, workers, warmup=3, policy="crossformer"
+) -> float:
     torch.manual_seed(0)
-    model = get_learned("crossformer").build_model(config)
+    model = get_learned(policy).build_model(config)
     opt = torch.optim.AdamW(model.parameters(), lr=3e-4)
     sampler = MixtureBatchSampler(windows, batch, layout, seed=0, start=0, stop=warmup + steps)
     batches = TrainingBatches(windows, sampler, augment_seed=0)
@@ -66,6 +73,7 @@ def main() -> None:
         help="loader workers, as `train --workers` (0: loading and augmentation in the training "
         "process); several values are measured one after the other",
     )
+    parser.add_argument("--against", nargs="*", default=[], metavar="POLICY:CONFIG")
     args = parser.parse_args()
     roots = dataset_roots(args.root)
     mixture = get_mixture(args.mixture).restricted(roots)
@@ -87,6 +95,15 @@ def main() -> None:
         for layout in LAYOUTS:
             ratio = rates[layout, w1] / rates[layout, w0]
             print(f"{layout}: workers {w1} / workers {w0}: {ratio:.2f}x")
+    heads = {DATASETS[n].head for n in roots if n in mixture.weights}
+    w = args.workers[-1]
+    for item in args.against:
+        policy, _, name = item.partition(":")
+        other = get_learned(policy).get_config(name or "cpu", heads=tuple(sorted(heads)))
+        win = TrainingWindows(roots, mixture, window=other.window, verify=False)
+        r = measure(win, language, other, "per_head", args.steps, args.batch, w, policy=policy)
+        print(f"  {item} per_head workers {w}: {r:7.1f} samples/s")
+        print(f"{item} / crossformer:{args.config}: {r / rates['per_head', w]:.2f}x")
 
 
 if __name__ == "__main__":
