@@ -40,22 +40,67 @@ from crossformer_bench.training.trainer import dataset_instructions
 def measure(
     windows, language, config, layout, steps, batch, workers, warmup=3, policy="crossformer"
 ) -> float:
+    return profile(windows, language, config, layout, steps, batch, workers, warmup, policy)[0]
+
+
+def profile(
+    windows, language, config, layout, steps, batch, workers, warmup=3, policy="crossformer"
+):
+    """Samples/s of whole training steps, and the seconds a step spends waiting for its batch,
+    in each of the model's top-level modules' forward passes, in backward and in AdamW."""
     torch.manual_seed(0)
     model = get_learned(policy).build_model(config)
     opt = torch.optim.AdamW(model.parameters(), lr=3e-4)
     sampler = MixtureBatchSampler(windows, batch, layout, seed=0, start=0, stop=warmup + steps)
     batches = TrainingBatches(windows, sampler, augment_seed=0)
     loader = DataLoader(batches, batch_size=None, num_workers=workers)
+    spent: dict[str, float] = {}
+    began: dict[str, float] = {}
+    timing = [False]
+
+    def add(name, seconds):
+        if timing[0]:
+            spent[name] = spent.get(name, 0.0) + seconds
+
+    parts = []
+    for name, child in model.named_children():  # a dict or list of modules: each of them
+        if isinstance(child, torch.nn.ModuleDict | torch.nn.ModuleList):
+            parts += [(f"{name}.{sub}", m) for sub, m in child.named_children()]
+        else:
+            parts.append((name, child))
+    for name, child in parts:
+        child.register_forward_pre_hook(
+            lambda m, a, n=name: began.__setitem__(n, time.perf_counter())
+        )
+        child.register_forward_hook(
+            lambda m, a, o, n=name: add(f"forward {n}", time.perf_counter() - began[n])
+        )
     start = None
+    mark = time.perf_counter()
     for i, raw in enumerate(loader):
         if i == warmup:
-            start = time.perf_counter()
+            start = mark = time.perf_counter()
+            timing[0] = True
+        now = time.perf_counter()
+        add("waiting for the batch", now - mark)
         b = to_model_batch(raw, language, torch.device("cpu"))
         loss, _ = model(b, all_groups=layout == "padded")
         opt.zero_grad()
+        t = time.perf_counter()
         loss.backward()
+        add("backward", time.perf_counter() - t)
+        t = time.perf_counter()
         opt.step()
-    return steps * batch / (time.perf_counter() - start)
+        add("optimizer", time.perf_counter() - t)
+        mark = time.perf_counter()
+    total = time.perf_counter() - start
+    return steps * batch / total, {k: v / steps for k, v in spent.items()}, total / steps
+
+
+def print_profile(label: str, phases: dict[str, float], step_s: float) -> None:
+    print(f"  {label}: {1000 * step_s:.0f} ms a step")
+    for name, s in sorted(phases.items(), key=lambda kv: -kv[1]):
+        print(f"    {name:32s} {1000 * s:7.1f} ms  {100 * s / step_s:5.1f}%")
 
 
 def main() -> None:
@@ -74,6 +119,9 @@ def main() -> None:
         "process); several values are measured one after the other",
     )
     parser.add_argument("--against", nargs="*", default=[], metavar="POLICY:CONFIG")
+    parser.add_argument(
+        "--profile", action="store_true", help="where a per-head step's time goes, per policy"
+    )
     args = parser.parse_args()
     roots = dataset_roots(args.root)
     mixture = get_mixture(args.mixture).restricted(roots)
@@ -101,9 +149,18 @@ def main() -> None:
         policy, _, name = item.partition(":")
         other = get_learned(policy).get_config(name or "cpu", heads=tuple(sorted(heads)))
         win = TrainingWindows(roots, mixture, window=other.window, verify=False)
-        r = measure(win, language, other, "per_head", args.steps, args.batch, w, policy=policy)
+        r, phases, step_s = profile(
+            win, language, other, "per_head", args.steps, args.batch, w, policy=policy
+        )
         print(f"  {item} per_head workers {w}: {r:7.1f} samples/s")
         print(f"{item} / crossformer:{args.config}: {r / rates['per_head', w]:.2f}x")
+        if args.profile:
+            print_profile(item, phases, step_s)
+    if args.profile:
+        _, phases, step_s = profile(
+            windows, language, config, "per_head", args.steps, args.batch, w
+        )
+        print_profile(f"crossformer:{args.config}", phases, step_s)
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ TINY = {
     "loader_speed.py": (["{data}", "--batch", "2", "--batches", "2"], "samples/s"),
     "train_speed.py": (
         ["{data}", "--config", "tiny", "--steps", "1", "--batch", "2", "--workers", "0", "1"]
-        + ["--against", "convbc:tiny"],
+        + ["--against", "convbc:tiny", "--profile"],
         "convbc:tiny / crossformer:tiny",
     ),
     "policy_latency.py": (["--config", "tiny", "--repeats", "1"], "bimanual"),
