@@ -53,6 +53,11 @@ TINY = {
         ["--data", "{data}", "--episodes", "2", "--steps", "2", "--config", "tiny"],
         "mean R^2 of the TCP motion",
     ),
+    "expert_seeds.py": (
+        ["--seeds", "2", "--workers", "1", "--image-size", "16", "--out", "{data}/experts.json"]
+        + [CARROT],
+        "CarrotOnPlate-v0: 2/2",
+    ),
     "gpu_recipe.py": (
         ["--out", "{data}/gpu", "--mixture", "single:widowx_sim", "--policy", "convbc"]
         + ["--config", "tiny", "--episodes-scale", "0.005", "--image-size", "16", "--steps", "4"]
