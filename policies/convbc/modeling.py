@@ -18,6 +18,7 @@ from crossformer_bench import spec
 from crossformer_bench.policies.convbc.configuration import GOAL_VIEWS, ConvBCConfig
 from crossformer_bench.policies.crossformer.configuration import LANGUAGE_DIM, VIEWS
 from crossformer_bench.policies.losses import batch_heads, masked_l1
+from crossformer_bench.policies.torch_utils import layer_norm_mlp
 
 
 def head_views(head: str) -> tuple[str, ...]:
@@ -72,12 +73,7 @@ class ViewEncoder(nn.Module):
 
 
 def _mlp(n_in: int, n_out: int, c: ConvBCConfig) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i in range(c.mlp_layers):
-        layers += [nn.Linear(n_in if i == 0 else c.hidden, c.hidden), nn.LayerNorm(c.hidden)]
-        layers += [nn.ReLU(), nn.Dropout(c.dropout)]
-    layers.append(nn.Linear(c.hidden, n_out))
-    return nn.Sequential(*layers)
+    return layer_norm_mlp(n_in, n_out, c.hidden, c.mlp_layers, c.dropout, nn.ReLU)
 
 
 def _images(x: torch.Tensor) -> torch.Tensor:

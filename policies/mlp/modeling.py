@@ -13,15 +13,11 @@ from torch import nn
 from crossformer_bench import spec
 from crossformer_bench.policies.losses import batch_heads, masked_l1
 from crossformer_bench.policies.mlp.configuration import MLPConfig, proprio_key
+from crossformer_bench.policies.torch_utils import layer_norm_mlp
 
 
 def _mlp(n_in: int, n_out: int, c: MLPConfig) -> nn.Sequential:
-    layers: list[nn.Module] = []
-    for i in range(c.layers):
-        layers += [nn.Linear(n_in if i == 0 else c.width, c.width), nn.LayerNorm(c.width)]
-        layers += [nn.GELU(), nn.Dropout(c.dropout)]
-    layers.append(nn.Linear(c.width, n_out))
-    return nn.Sequential(*layers)
+    return layer_norm_mlp(n_in, n_out, c.width, c.layers, c.dropout, nn.GELU)
 
 
 class MLPModel(nn.Module):
