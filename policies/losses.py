@@ -1,6 +1,7 @@
 """The action loss every learned policy trains with: L1 on each head's chunks, masked.
 
-Predictions are ``{head: (B, k, chunk, action_dim)}`` at the last ``k`` timesteps of the window;
+Predictions are ``{head: (B, k, chunk, action_dim)}`` at the last ``k`` timesteps of the window
+(a model may predict fewer steps than the head's chunk: the first ``chunk`` of them are scored);
 the loss is masked by ``action_pad_mask`` (past an episode's end, unused action dims) and by the
 batch's ``head_mask``, and each head's share is weighted by its fraction of the batch.
 """
@@ -36,9 +37,9 @@ def masked_l1(preds: dict[str, torch.Tensor], batch: dict) -> tuple[torch.Tensor
         if not rows.any():
             continue
         h = spec.HEADS[head]
-        k = pred.shape[1]
-        target = action[rows, -k:, : h.chunk, : h.action_dim]
-        mask = pad[rows, -k:, : h.chunk, : h.action_dim].float()
+        k, c = pred.shape[1], min(pred.shape[2], h.chunk)
+        target = action[rows, -k:, :c, : h.action_dim]
+        mask = pad[rows, -k:, :c, : h.action_dim].float()
         err = pred[rows] - target
         n = mask.sum().clamp(min=1.0)
         l1 = (err.abs() * mask).sum() / n

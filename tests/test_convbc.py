@@ -79,6 +79,17 @@ def test_a_tiny_convbc_overfits_a_fixed_batch():
     assert float(loss.detach()) < 0.2 * first
 
 
+def test_a_head_may_predict_fewer_steps_than_its_chunk_and_is_scored_on_those():
+    model = ConvBCModel(get_config("tiny", heads=("bimanual",), chunks={"bimanual": 50}))
+    batch = _batch("ALOHA")
+    assert model.predict(batch)["bimanual"].shape == (4, 1, 50, 14)
+    loss, _ = model(batch)
+    batch["action"][:, :, 50:] += 100.0  # past the predicted steps: not scored
+    assert torch.equal(loss, model(batch)[0])
+    with pytest.raises(ValueError, match="chunks"):
+        get_config("tiny", heads=("bimanual",), chunks={"bimanual": 101})
+
+
 def test_config_validates_and_round_trips():
     cfg = get_config("cpu")
     assert ConvBCConfig.from_dict(cfg.to_dict()) == cfg

@@ -69,6 +69,9 @@ class ConvBCConfig:
     mlp_layers: int = 2
     dropout: float = 0.0
     heads: tuple[str, ...] = CAMERA_HEADS
+    # Steps a head predicts, where fewer than its chunk (``spec.HEADS``): ALOHA's temporal
+    # ensemble then averages the last ``chunks[h]`` predictions of a step, not the last 100.
+    chunks: dict[str, int] = field(default_factory=dict)
     execution: dict[str, dict[str, Any]] = field(
         default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
     )
@@ -89,7 +92,14 @@ class ConvBCConfig:
             bad("image_size", self.image_size, f"not a multiple of 2**{len(self.widths)}")
         if not self.heads or any(h not in CAMERA_HEADS for h in self.heads):
             bad("heads", self.heads, f"must be a non-empty subset of {CAMERA_HEADS}")
+        for h, n in self.chunks.items():
+            if h not in self.heads or not isinstance(n, int) or not 1 <= n <= spec.HEADS[h].chunk:
+                bad("chunks", self.chunks, f"a head of {self.heads} to 1..its chunk")
         check_execution("ConvBCConfig", self.heads, self.execution)
+
+    def chunk(self, head: str) -> int:
+        """The steps ``head`` predicts."""
+        return self.chunks.get(head, spec.HEADS[head].chunk)
 
     @property
     def cells(self) -> int:
@@ -103,7 +113,9 @@ class ConvBCConfig:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> ConvBCConfig:
-        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
+        """Rebuild a config from ``to_dict``; an unknown or missing field is an error (``chunks``,
+        added after the first checkpoints, defaults to the heads' own chunks)."""
+        d = {"chunks": {}, **d} if isinstance(d, dict) else d
         check_fields(cls, "ConvBC", d)
         return cls(**{**d, "heads": tuple(d["heads"]), "widths": tuple(d["widths"])})
 

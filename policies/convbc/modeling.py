@@ -99,7 +99,7 @@ class ConvBCModel(nn.Module):
         for h in c.heads:
             n_in = len(head_views(h)) * c.view_dim + c.film_dim
             n_in += c.proprio_dim if head_proprio(h) else 0
-            self.action_heads[h] = _mlp(n_in, spec.HEADS[h].chunk * spec.HEADS[h].action_dim, c)
+            self.action_heads[h] = _mlp(n_in, c.chunk(h) * spec.HEADS[h].action_dim, c)
 
     def _view(self, batch: dict, view: str, cond: torch.Tensor) -> torch.Tensor:
         obs, task = batch["observation"], batch["task"]
@@ -120,8 +120,8 @@ class ConvBCModel(nn.Module):
     def predict(
         self, batch: dict, heads: list[str] | None = None, all_groups: bool = False
     ) -> dict[str, torch.Tensor]:
-        """Normalised action chunks (B, 1, chunk, action_dim) for each head of ``heads``
-        (default: the heads in the batch's ``head_mask``)."""
+        """Normalised action chunks (B, 1, ``config.chunk(head)``, action_dim) for each head of
+        ``heads`` (default: the heads in the batch's ``head_mask``)."""
         obs, task = batch["observation"], batch["task"]
         lang = task["language_embedding"].float()
         said = task["pad_mask_dict"][spec.LANGUAGE_INSTRUCTION].to(lang.device).float()
@@ -137,7 +137,7 @@ class ConvBCModel(nn.Module):
                 x = torch.cat([x * mask[..., None], mask[..., None].float()], dim=-1)
                 parts.append(F.relu(self.proprio[key](x.flatten(1))))
             chunk = self.action_heads[h](torch.cat(parts, dim=-1))
-            out[h] = chunk.view(-1, 1, spec.HEADS[h].chunk, spec.HEADS[h].action_dim)
+            out[h] = chunk.view(-1, 1, self.config.chunk(h), spec.HEADS[h].action_dim)
         return out
 
     def forward(self, batch: dict, all_groups: bool = False) -> tuple[torch.Tensor, dict]:
