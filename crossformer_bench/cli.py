@@ -617,13 +617,18 @@ def audit_cmd(
     episodes: Annotated[int, typer.Option(min=1, help="Recorded episodes to re-run.")] = 24,
     workers: Annotated[int, typer.Option(min=1, help="Parallel workers.")] = 1,
     envs_per_worker: Annotated[int, typer.Option(min=1, help="Episodes a worker batches.")] = 1,
+    env: Annotated[
+        list[str] | None, typer.Option(help="Sample only these rows (env ids; repeatable).")
+    ] = None,
 ) -> None:
     """Re-run a sample of a recorded run's episodes here: exact matches and a paired test."""
     from crossformer_bench.evaluation.audit import audit_run
     from crossformer_bench.evaluation.runner import EpisodeLogError
 
     try:
-        report = audit_run(run, episodes, workers=workers, envs_per_worker=envs_per_worker)
+        report = audit_run(
+            run, episodes, workers=workers, envs_per_worker=envs_per_worker, envs=env
+        )
     except (ValueError, EpisodeLogError) as e:
         err_console.print(f"[red]error:[/] {e}")
         raise typer.Exit(1) from None

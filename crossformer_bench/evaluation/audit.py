@@ -124,9 +124,11 @@ def audit_run(
     envs_per_worker: int = 1,
     alpha: float = 0.05,
     specs: Mapping[str, spec.EnvSpec] | None = None,
+    envs: list[str] | None = None,
 ) -> dict[str, Any]:
     """Re-run ``episodes`` of the run's episodes here and compare (see the module docstring);
-    ``specs`` (default ``spec.ENVS``) are the rows the run may hold."""
+    ``specs`` (default ``spec.ENVS``) are the rows the run may hold, ``envs`` the ones to sample
+    (default: all of the run's)."""
     run = Path(run)
     config = read_config(run)
     recorded = load_episodes(run / EPISODES_FILE)
@@ -138,6 +140,11 @@ def audit_run(
         raise ValueError(f"{run}: episodes of envs this benchmark does not have: {unknown}")
     if config.checkpoint:
         config = replace(config, checkpoint=local_checkpoint(config.checkpoint, run))
+    if envs:
+        missing = sorted(set(envs) - {e["env_id"] for e in recorded})
+        if missing:
+            raise ValueError(f"{run}: no recorded episodes of {missing}")
+        recorded = [e for e in recorded if e["env_id"] in envs]
     sample = sample_episodes(recorded, episodes)
     jobs = [Job(specs[e["env_id"]], e["seed"], config) for e in sample]
     out = run / AUDIT_DIR
