@@ -645,6 +645,9 @@ def audit_cmd(
             f"{r['p_value']:.3f}",
         )
     console.print(table)
+    if report["fields_differ"]:
+        counts = ", ".join(f"{k} in {n}" for k, n in sorted(report["fields_differ"].items()))
+        console.print(f"Fields that differ from the record: {counts}")
     verdict = "consistent with" if report["consistent"] else "NOT consistent with"
     console.print(
         f"Scores here are {verdict} the record (paired test, alpha {report['alpha']}); "

@@ -37,6 +37,7 @@ def test_a_rerun_here_matches_the_record_and_a_tampered_record_is_caught(run_toy
     (run / "episodes.jsonl").write_text("".join(json.dumps(e) + "\n" for e in forged))
     report = audit_run(run, episodes=6, specs=SPECS)
     assert report["exact"] == 0 and not report["consistent"]
+    assert report["fields_differ"] == {"score": 6, "steps": 6, "success": 6}
     (row,) = report["rows"]
     assert (row["recorded"], row["rerun"]) == (0.0, 1.0) and row["p_value"] < 0.05
 

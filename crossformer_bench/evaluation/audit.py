@@ -112,9 +112,9 @@ class RowAudit:
     p_value: float
 
 
-def _same(a: dict[str, Any], b: dict[str, Any]) -> bool:
-    keep = set(a) | set(b)
-    return all(a.get(k) == b.get(k) for k in keep if k not in TIMING_FIELDS)
+def _differing(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
+    """The fields (timing aside) in which two records of one episode differ."""
+    return sorted(k for k in set(a) | set(b) if k not in TIMING_FIELDS and a.get(k) != b.get(k))
 
 
 def audit_run(
@@ -162,7 +162,7 @@ def audit_run(
             RowAudit(
                 env_id,
                 len(mine),
-                sum(_same(x, y) for x, y in zip(mine, again, strict=True)),
+                sum(not _differing(x, y) for x, y in zip(mine, again, strict=True)),
                 sum(a) / len(a),
                 sum(b) / len(b),
                 paired_p(specs[env_id].metric, a, b),
@@ -171,10 +171,15 @@ def audit_run(
     recorded_on = None
     if (run / MACHINE_FILE).exists():
         recorded_on = json.loads((run / MACHINE_FILE).read_text())["machines"]
+    fields_differ: dict[str, int] = {}
+    for e in sample:
+        for k in _differing(e, rerun[(e["env_id"], e["seed"])]):
+            fields_differ[k] = fields_differ.get(k, 0) + 1
     report = {
         "run": str(run),
         "episodes": len(sample),
         "exact": sum(r.exact for r in rows),
+        "fields_differ": fields_differ,
         "consistent": all(r.p_value >= alpha for r in rows),
         "alpha": alpha,
         "rows": [r.__dict__ for r in rows],
