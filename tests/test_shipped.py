@@ -54,7 +54,16 @@ def test_a_shipped_checkpoint_is_the_best_of_its_run(name):
         for r in csv.DictReader((folder / "metrics.csv").open())
         if r["split"] == "val" and r["metric"] == "mse"
     ]
-    best = min(val, key=lambda r: float(r["value"]))
+    if "selected_by" in meta:  # chosen by dev success: the best mean of its selection.csv
+        scores: dict[int, list[float]] = {}
+        for r in csv.DictReader((folder / "selection.csv").open()):
+            scores.setdefault(int(r["step"]), []).append(float(r["score"]))
+        means = {step: sum(v) / len(v) for step, v in scores.items()}
+        assert meta["step"] == max(means, key=lambda step: (means[step], step))
+        assert meta["selected_by"]["score"] == pytest.approx(means[meta["step"]], abs=1e-4)
+        best = next(r for r in val if int(r["step"]) == meta["step"])
+    else:
+        best = min(val, key=lambda r: float(r["value"]))
     assert int(best["step"]) == meta["step"]
     assert float(best["value"]) == pytest.approx(meta["val_mse"], abs=1e-5)
     assert (folder / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
