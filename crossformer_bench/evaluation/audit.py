@@ -152,6 +152,7 @@ def audit_run(
     results = list(_run_jobs(jobs, workers, envs_per_worker=envs_per_worker))
     atomic_write(out / EPISODES_FILE, "".join(json.dumps(r) + "\n" for r in results))
     rerun = {(r["env_id"], r["seed"]): r for r in results}
+    differ = {k: _differing(e, rerun[k]) for e in sample for k in [(e["env_id"], e["seed"])]}
     rows = []
     for env_id in dict.fromkeys(e["env_id"] for e in sample):
         mine = [e for e in sample if e["env_id"] == env_id]
@@ -162,7 +163,7 @@ def audit_run(
             RowAudit(
                 env_id,
                 len(mine),
-                sum(not _differing(x, y) for x, y in zip(mine, again, strict=True)),
+                sum(not differ[e["env_id"], e["seed"]] for e in mine),
                 sum(a) / len(a),
                 sum(b) / len(b),
                 paired_p(specs[env_id].metric, a, b),
@@ -172,8 +173,8 @@ def audit_run(
     if (run / MACHINE_FILE).exists():
         recorded_on = json.loads((run / MACHINE_FILE).read_text())["machines"]
     fields_differ: dict[str, int] = {}
-    for e in sample:
-        for k in _differing(e, rerun[(e["env_id"], e["seed"])]):
+    for keys in differ.values():
+        for k in keys:
             fields_differ[k] = fields_differ.get(k, 0) + 1
     report = {
         "run": str(run),
