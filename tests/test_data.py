@@ -55,12 +55,21 @@ def _episode(dataset: str, n: int, offset: float = 0.0, language: str = "do it")
     return ep
 
 
-def _hand_built(root: Path, dataset: str, lengths: list[int], **kw) -> Path:
-    """A complete dataset folder of hand-built episodes, one shard per two episodes."""
+def _hand_built(
+    root: Path, dataset: str, lengths: list[int], goal_rows: tuple[int, ...] = (), **kw
+) -> Path:
+    """A complete dataset folder of hand-built episodes, one shard per two episodes; the
+    episodes numbered in ``goal_rows`` are a goal-image row's (no instruction, a recorded goal
+    image of value 200 on each camera)."""
     root.mkdir(parents=True, exist_ok=True)
     ds = get_dataset(dataset)
     shards = []
     eps = [(i, _episode(dataset, n, **kw)) for i, n in enumerate(lengths)]
+    for i in goal_rows:
+        ep = eps[i][1]
+        ep.attrs["language_instruction"] = ""
+        cams = spec.EMBODIMENTS[ds.embodiment].cameras
+        ep.task = {cam: np.full((8, 8, 3), 200, np.uint8) for cam in cams}
     for j in range(0, len(eps), 2):
         path = root / shard_name(j // 2)
         write_shard(path, dataset, eps[j : j + 2])
@@ -343,6 +352,24 @@ def test_goal_is_a_future_frame_and_language_or_goal_is_masked(two_datasets):
     again = TrainingWindows({FAST: w.sources[0].root}, w.mixture, window=2)
     for i in range(len(w)):  # the draws are fixed by the index: the same in any worker
         assert again[i]["task"]["pad_mask_dict"] == w[i]["task"]["pad_mask_dict"]
+
+
+def test_protocol_conditioning_gives_each_episode_its_rows_task(tmp_path):
+    root = _hand_built(tmp_path / FAST, FAST, [6, 8], goal_rows=(1,))
+    mix = Mixture("test", {FAST: 1.0})
+    protocol = TrainingWindows({FAST: root}, mix, window=2, task_conditioning="protocol")
+    hindsight = TrainingWindows({FAST: root}, mix, window=2)
+    for i in range(len(protocol)):
+        _, ei, t = protocol._index[i]
+        p, h = protocol[i]["task"], hindsight[i]["task"]
+        if ei == 0:  # an instruction: always read, the goal never
+            assert p["pad_mask_dict"] == {"image_primary": False, "language_instruction": True}
+        else:  # a goal row: the goal recorded at reset, where hindsight takes a future frame
+            assert p["pad_mask_dict"] == {"image_primary": True, "language_instruction": False}
+            assert (p["image_primary"] == 200).all()
+            assert t <= int(h["image_primary"][0, 0, 0]) < 8
+    with pytest.raises(ValueError, match="task_conditioning must be one of"):
+        TrainingWindows({FAST: root}, mix, task_conditioning="oracle")
 
 
 def test_proprio_is_normalised_and_batches_collate(two_datasets):

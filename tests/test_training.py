@@ -161,6 +161,10 @@ def test_lr_schedule_warms_up_then_decays_as_rsqrt():
     assert flat(49) == pytest.approx(0.5) and flat(99) == flat(10_000) == 1.0
     with pytest.raises(ValueError, match="schedule"):
         TrainConfig(out="x", data="y", schedule="cosine")
+    with pytest.raises(ValueError, match="task_conditioning"):
+        TrainConfig(out="x", data="y", task_conditioning="oracle")
+    with pytest.raises(ValueError, match="weight_decay"):
+        TrainConfig(out="x", data="y", weight_decay=-0.1)
 
 
 def test_augmentation_keeps_shapes_and_range_and_treats_time_alike():

@@ -13,7 +13,11 @@ proportion to its mixture weight. A sample for frame ``t`` (the CrossFormer/Octo
   recorded its goal per step (navigation's ``goal_image_nav``: the topological map's next
   subgoal, which is what evaluation gives the policy) takes that step's recorded goal instead.
   When an episode has both language and a goal, one of them is masked at random
-  (``task["pad_mask_dict"]``) so either can condition the policy.
+  (``task["pad_mask_dict"]``) so either can condition the policy. That is ``task_conditioning=
+  "hindsight"``, the paper's; ``"protocol"`` conditions each episode as its row's evaluation
+  does instead: language where the episode has an instruction (goals masked), else the goal image
+  the episode recorded at reset (the row's solved scene, ``task/<key>``), hindsight only where
+  it recorded none.
 - ``action``: for each window step, the head's action chunk (past the episode's end the last
   action repeated), normalised by the dataset's statistics, padded to the largest chunk and action
   dimension of the mixture; ``action_pad_mask`` marks the real entries.
@@ -62,6 +66,7 @@ FUTURE_VIEW = spec.IMAGE_NAV
 FUTURE_HORIZON = 20
 # ViNT draws the goal offset from 0..20 and takes offset 0 as a negative: one draw in 21.
 FUTURE_NEGATIVE_FRACTION = 1 / (FUTURE_HORIZON + 1)
+TASK_CONDITIONING = ("hindsight", "protocol")
 
 
 @dataclass
@@ -137,9 +142,15 @@ class TrainingWindows(Dataset):
         verify: bool = True,
         split: str | None = None,
         val_fraction: float = VAL_FRACTION,
+        task_conditioning: str = "hindsight",
     ):
         if window < 1:
             raise ValueError(f"window must be >= 1, got {window}")
+        if task_conditioning not in TASK_CONDITIONING:
+            raise ValueError(
+                f"task_conditioning must be one of {TASK_CONDITIONING}, got {task_conditioning!r}"
+            )
+        self.task_conditioning = task_conditioning
         missing = [n for n in mixture.weights if n not in roots]
         if missing:
             raise ValueError(f"mixture {mixture.name!r} needs datasets with no folder: {missing}")
@@ -256,12 +267,16 @@ class TrainingWindows(Dataset):
         obs["pad_mask_dict"] = obs_mask
 
         goal_t = int(rng.integers(t, n))
+        protocol = self.task_conditioning == "protocol"
+        recorded = g["task"] if protocol and "task" in g else {}
         task, task_mask = {}, {}
         for k in self.image_keys:
             if k not in emb.cameras:
                 task[k] = self._image_zeros(1)[0]
             elif k in spec.STEP_GOALS and spec.STEP_GOALS[k] in g["obs"]:
                 task[k] = g["obs"][spec.STEP_GOALS[k]][t]
+            elif k in recorded:
+                task[k] = recorded[k][()]
             else:
                 task[k] = g["obs"][k][goal_t]
             task_mask[k] = k in emb.cameras
@@ -270,7 +285,7 @@ class TrainingWindows(Dataset):
         task_mask["language_instruction"] = bool(language)
         has_goal = any(task_mask[k] for k in self.image_keys)
         if language and has_goal:
-            drop_language = bool(rng.integers(2))
+            drop_language = False if protocol else bool(rng.integers(2))
             task_mask["language_instruction"] = not drop_language
             for k in emb.cameras:
                 task_mask[k] = drop_language

@@ -38,7 +38,7 @@ from tqdm import tqdm
 from crossformer_bench.data.datasets import DATASETS
 from crossformer_bench.data.format import DatasetError, dataset_roots, read_manifest, read_stats
 from crossformer_bench.data.mixture import get_mixture
-from crossformer_bench.data.windows import TrainingWindows, collate_windows
+from crossformer_bench.data.windows import TASK_CONDITIONING, TrainingWindows, collate_windows
 from crossformer_bench.fileio import atomic_dir, atomic_write, config_diff
 from crossformer_bench.policies.checkpoint import load_checkpoint, load_weights, save_checkpoint
 from crossformer_bench.policies.language import LanguageEncoder
@@ -93,6 +93,9 @@ class TrainConfig:
     seed: int = 0
     device: str = "auto"
     augment: str = "crop"  # ``batching.AUGMENTATIONS``
+    # How samples carry their task (``windows.TASK_CONDITIONING``): the paper's hindsight goals
+    # with language masked in half, or each episode as its row's evaluation conditions it.
+    task_conditioning: str = "hindsight"
     model_overrides: tuple[tuple[str, Any], ...] = ()
     # Stop (validating first) once the run's training wall time passes this, whatever the step:
     # "20 CPU minutes" of training on a machine whose speed differs by head and by load.
@@ -116,6 +119,13 @@ class TrainConfig:
             raise ValueError(
                 f"TrainConfig.augment = {self.augment!r}: must be one of {AUGMENTATIONS}"
             )
+        if self.task_conditioning not in TASK_CONDITIONING:
+            raise ValueError(
+                f"TrainConfig.task_conditioning = {self.task_conditioning!r}: must be one of "
+                f"{TASK_CONDITIONING}"
+            )
+        if self.weight_decay < 0:
+            raise ValueError(f"TrainConfig.weight_decay = {self.weight_decay}: must be >= 0")
         if self.schedule not in SCHEDULES:
             raise ValueError(
                 f"TrainConfig.schedule = {self.schedule!r}: must be one of {SCHEDULES}"
@@ -399,11 +409,18 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             f"the {cfg.policy} model ({cfg.config}) has no head for {', '.join(headless)} "
             f"(its heads: {', '.join(model_cfg.heads)}); train it on a mixture of those heads"
         )
+    conditioning = {"task_conditioning": cfg.task_conditioning}
     train_windows = TrainingWindows(
-        roots, mixture, window=model_cfg.window, seed=cfg.seed, split="train"
+        roots, mixture, window=model_cfg.window, seed=cfg.seed, split="train", **conditioning
     )
     val_windows = TrainingWindows(
-        roots, mixture, window=model_cfg.window, seed=cfg.seed + 1, split="val", verify=False
+        roots,
+        mixture,
+        window=model_cfg.window,
+        seed=cfg.seed + 1,
+        split="val",
+        verify=False,
+        **conditioning,
     )
     stats = {n: read_stats(r) for n, r in roots.items()}
     image_size = {read_manifest(r)["generator"]["args"]["image_size"] for r in roots.values()}
