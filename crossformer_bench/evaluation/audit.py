@@ -15,13 +15,13 @@ fractional scores. ``machine.json`` beside a run's ``run.json`` names the CPU th
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
 from crossformer_bench import spec
+from crossformer_bench.evaluation.compare import paired_test
 from crossformer_bench.evaluation.machine import MACHINE_FILE, machine_info
 from crossformer_bench.evaluation.runner import (
     CONFIG_FILE,
@@ -84,20 +84,9 @@ def sample_episodes(episodes: list[dict[str, Any]], n: int) -> list[dict[str, An
 
 
 def paired_p(metric: str, recorded: list[float], rerun: list[float]) -> float:
-    """The two-sided p-value that re-run and recorded scores of the same seeds differ: exact
-    McNemar for success, Wilcoxon signed-rank otherwise; 1.0 when no pair differs."""
-    from scipy import stats
-
-    if metric == spec.SUCCESS:
-        gained = sum(1 for a, b in zip(recorded, rerun, strict=True) if b > a)
-        lost = sum(1 for a, b in zip(recorded, rerun, strict=True) if b < a)
-        if gained + lost == 0:
-            return 1.0
-        return float(stats.binomtest(gained, gained + lost, 0.5).pvalue)
-    diffs = [b - a for a, b in zip(recorded, rerun, strict=True) if not math.isclose(a, b)]
-    if not diffs:
-        return 1.0
-    return float(stats.wilcoxon(diffs).pvalue)
+    """The two-sided p-value that re-run and recorded scores of the same seeds differ
+    (``compare.paired_test``: exact McNemar for success, Wilcoxon signed-rank otherwise)."""
+    return paired_test(metric, recorded, rerun)[0]
 
 
 @dataclass(frozen=True)
