@@ -525,6 +525,16 @@ def train_cmd(
             "pixels, up to 4) or none."
         ),
     ] = "crop",
+    task_conditioning: Annotated[
+        str,
+        typer.Option(
+            help="hindsight (the paper's: a future frame as the goal, language masked in half "
+            "the samples) or protocol (each episode as its row's evaluation conditions it)."
+        ),
+    ] = "hindsight",
+    weight_decay: Annotated[
+        float, typer.Option(min=0.0, help="AdamW weight decay (not on norms and biases).")
+    ] = 0.1,
     select_trials: Annotated[
         int | None,
         typer.Option(
@@ -570,6 +580,8 @@ def train_cmd(
             model_overrides=overrides,
             select_trials=select_trials,
             augment=augment,
+            task_conditioning=task_conditioning,
+            weight_decay=weight_decay,
         )
         run = train(cfg, resume=resume)
     except (ValueError, FileExistsError, FileNotFoundError, DatasetError) as e:
@@ -653,6 +665,50 @@ def audit_cmd(
         f"Scores here are {verdict} the record (paired test, alpha {report['alpha']}); "
         f"{run}/audit/audit.json"
     )
+
+
+@app.command("compare")
+def compare_cmd(
+    runs: Annotated[
+        list[str],
+        typer.Argument(
+            help="Two or more run folders or board entries; each is compared to the first."
+        ),
+    ],
+    alpha: Annotated[float, typer.Option(min=0.0, max=1.0, help="Test level.")] = 0.05,
+    markdown: Annotated[
+        Path | None, typer.Option(help="Also write the tables as Markdown to this file.")
+    ] = None,
+) -> None:
+    """Paired tests on the seeds the runs share: which is better per row, embodiment, overall."""
+    from crossformer_bench.evaluation.compare import (
+        HEADER,
+        CompareError,
+        compare_runs,
+        comparison_rows,
+        load_run,
+        render_markdown,
+    )
+
+    if len(runs) < 2:
+        err_console.print("[red]error:[/] compare needs at least two runs")
+        raise typer.Exit(1)
+    try:
+        loaded = [load_run(r) for r in runs]
+        results = [compare_runs(loaded[0], other, alpha=alpha) for other in loaded[1:]]
+    except CompareError as e:
+        err_console.print(f"[red]error:[/] {e}", highlight=False)
+        raise typer.Exit(1) from None
+    for c in results:
+        table = Table(title=f"A = {c.a} vs B = {c.b} ({c.protocol}, paired, Holm over rows)")
+        for col in HEADER:
+            table.add_column(col, no_wrap=True)
+        for row in comparison_rows(c):
+            table.add_row(*row)
+        console.print(table)
+    if markdown is not None:
+        atomic_write(markdown, "\n".join(render_markdown(c) for c in results))
+        console.print(f"Wrote {markdown}")
 
 
 @app.command("export")
