@@ -90,17 +90,18 @@ def test_rows_embodiments_and_overall_on_shared_seeds(tmp_path):
 
 def test_runs_of_other_episodes_are_refused(tmp_path):
     eps = _success(UNCAP, [1, 0, 1])
-    a = load_run(_run(tmp_path, "a", eps, fingerprint="abc"))
-    for name, change in [
-        ("p", {"protocol": "paper"}),
-        ("i", {"image_size": 128}),
-        ("v", {"benchmark_version": "0.2.0"}),
-        ("f", {"fingerprint": "abd"}),
+    a = load_run(_run(tmp_path, "a", eps, fingerprints={UNCAP: "abc", SUSHI: "x"}))
+    for name, change, says in [
+        ("p", {"protocol": "paper"}, "differ in protocol"),
+        ("i", {"image_size": 128}, "differ in image_size"),
+        ("v", {"benchmark_version": "0.2.0"}, "differ in benchmark_version"),
+        ("f", {"fingerprints": {UNCAP: "abd"}}, f"fingerprint of {UNCAP}"),
     ]:
         other = load_run(_run(tmp_path, name, eps, **change))
-        key = next(iter(change))
-        with pytest.raises(CompareError, match=f"differ in {key}"):
+        with pytest.raises(CompareError, match=says):
             compare_runs(a, other)
+    same = load_run(_run(tmp_path, "s", eps, fingerprints={UNCAP: "abc"}))
+    assert compare_runs(a, same).rows[0].pairs == 3
     unprinted = load_run(_run(tmp_path, "old", eps))  # no fingerprint: protocol decides
     assert compare_runs(a, unprinted).rows[0].pairs == 3
     elsewhere = load_run(_run(tmp_path, "e", _success(SUSHI, [1])))

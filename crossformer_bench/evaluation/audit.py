@@ -34,6 +34,8 @@ from crossformer_bench.evaluation.runner import (
 from crossformer_bench.fileio import atomic_write
 
 AUDIT_DIR = "audit"
+# What run.json holds beside the configuration: the rows' fingerprints, a server's metadata.
+RUN_NOTES = {"fingerprints", "server_metadata"}
 # Fields of a record that depend on the machine's speed, not on what the episode did.
 TIMING_FIELDS = ("wall_s",)
 
@@ -48,9 +50,9 @@ def read_config(run: Path) -> RunConfig:
     except json.JSONDecodeError as e:
         raise ValueError(f"{path}: not JSON ({e})") from None
     names = {f.name for f in fields(RunConfig)}
-    if not isinstance(data, dict) or not {"policy", "protocol"} <= set(data) <= names:
+    if not isinstance(data, dict) or not {"policy", "protocol"} <= set(data) <= names | RUN_NOTES:
         raise ValueError(f"{path}: not an evaluation run's configuration")
-    return RunConfig(**data)
+    return RunConfig(**{k: v for k, v in data.items() if k in names})
 
 
 def local_checkpoint(path: str, run: Path) -> str:

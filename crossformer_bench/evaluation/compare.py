@@ -10,7 +10,7 @@ results tables pool them) and overall (the mean of the embodiments) the differen
 interval come from a paired bootstrap that resamples seeds within each row.
 
 Runs are refused when their episodes are not the same episodes: another protocol, image size or
-benchmark version, or another protocol fingerprint where both runs carry one.
+benchmark version, or another fingerprint (``evaluation.fingerprint``) of a row both recorded.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from crossformer_bench.evaluation.runner import CONFIG_FILE, EPISODES_FILE
 
 BOARD_RUNS = Path("leaderboard") / "runs"
 # What must be equal for two runs' seeds to be the same episodes (``run.json`` keys).
-SAME_EPISODES = ("protocol", "image_size", "benchmark_version", "fingerprint")
+SAME_EPISODES = ("protocol", "image_size", "benchmark_version")
 BOOTSTRAP_RESAMPLES = 10_000
 
 
@@ -140,17 +140,24 @@ def load_run(ref: str | Path, board_runs: Path = BOARD_RUNS) -> Run:
 
 
 def check_comparable(runs: Sequence[Run]) -> None:
-    """Refuse runs whose shared seeds are not the same episodes (see ``SAME_EPISODES``)."""
+    """Refuse runs whose shared seeds are not the same episodes: another ``SAME_EPISODES`` entry,
+    or another fingerprint (``run.json``'s ``fingerprints``) of a row both runs recorded."""
     first = runs[0]
     for other in runs[1:]:
         for key in SAME_EPISODES:
             x, y = first.config.get(key), other.config.get(key)
-            if key == "fingerprint" and (x is None or y is None):
-                continue
             if x != y:
                 raise CompareError(
                     f"{first.name} and {other.name} differ in {key} ({x!r} vs {y!r}): "
                     "their seeds are not the same episodes"
+                )
+        ours = first.config.get("fingerprints") or {}
+        theirs = other.config.get("fingerprints") or {}
+        for env_id in sorted(set(ours) & set(theirs)):
+            if ours[env_id] != theirs[env_id]:
+                raise CompareError(
+                    f"{first.name} and {other.name} differ in the fingerprint of {env_id} "
+                    f"({ours[env_id]} vs {theirs[env_id]}): its env or protocol changed"
                 )
 
 

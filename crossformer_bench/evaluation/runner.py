@@ -117,6 +117,30 @@ def check_config(out_dir: Path, config: RunConfig) -> None:
         )
 
 
+def check_fingerprints(out_dir: Path, config: RunConfig, specs: dict[str, EnvSpec]) -> None:
+    """Record each row's protocol fingerprint in ``run.json`` (``fingerprints``), or refuse to
+    add episodes to a row whose recorded fingerprint is not today's (its env changed)."""
+    from crossformer_bench.evaluation.fingerprint import row_fingerprint
+
+    path = out_dir / CONFIG_FILE
+    stored = json.loads(path.read_text())
+    prints = dict(stored.get("fingerprints") or {})
+    changed = []
+    for env_id in specs:
+        now = row_fingerprint(
+            config.protocol, env_id, config.image_size, config.benchmark_version, specs
+        )
+        if prints.setdefault(env_id, now) != now:
+            changed.append(f"{env_id}: {prints[env_id]} there, {now} now")
+    if changed:
+        raise RunConfigMismatch(
+            f"{path}: the episodes of {', '.join(changed)} are not today's (an env or the "
+            "protocol changed since they were recorded): use another --out"
+        )
+    if prints != stored.get("fingerprints"):
+        atomic_write(path, json.dumps({**stored, "fingerprints": prints}, indent=2) + "\n")
+
+
 @contextmanager
 def run_lock(out_dir: Path) -> Iterator[None]:
     """Hold the output folder for one run at a time.
@@ -253,6 +277,7 @@ def _run_plan(
 ) -> list[dict[str, Any]]:
     """``evaluate`` once the folder is held: check run.json, skip recorded episodes, run others."""
     check_config(out_dir, config)
+    check_fingerprints(out_dir, config, {spec.id: spec for spec, _ in pairs})
     log = out_dir / EPISODES_FILE
     done = {(e["env_id"], e["seed"]): e for e in load_episodes(log)}
     rec = None if record is None else str(record)

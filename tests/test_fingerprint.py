@@ -1,0 +1,71 @@
+"""Protocol fingerprints: what changes them (an env's range, the protocol, the image size) and
+what does not; run.json records them and a run refuses episodes of a changed env."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from toy_env import TOY_ID
+
+from crossformer_bench import spec
+from crossformer_bench.evaluation import fingerprint
+from crossformer_bench.evaluation.fingerprint import env_description, row_fingerprint
+from crossformer_bench.evaluation.runner import RunConfigMismatch
+
+UNCAP = "CrossFormer/ALOHA-Uncap-v0"
+SUSHI = "CrossFormer/ALOHA-CutSushi-v0"
+
+
+@pytest.fixture
+def fresh():
+    fingerprint.clear_cache()
+    yield
+    fingerprint.clear_cache()
+
+
+def test_every_row_has_its_own_stable_fingerprint(fresh):
+    prints = {e: row_fingerprint("extended", e, 64) for e in spec.ENVS}
+    assert len(set(prints.values())) == len(prints)
+    assert all(len(p) == fingerprint.LENGTH for p in prints.values())
+    fingerprint.clear_cache()
+    assert prints == {e: row_fingerprint("extended", e, 64) for e in spec.ENVS}
+    assert row_fingerprint("paper", UNCAP, 64) != prints[UNCAP]
+    assert row_fingerprint("extended", UNCAP, 128) != prints[UNCAP]
+    assert row_fingerprint("extended", UNCAP, 64, benchmark_version="9.9") != prints[UNCAP]
+    with pytest.raises(ValueError, match="unknown env id"):
+        row_fingerprint("extended", "CrossFormer/Nope-v0", 64)
+
+
+def test_the_description_holds_the_initial_state_ranges_not_the_experts(fresh):
+    d = env_description(spec.ENVS[UNCAP])
+    uncap = d["constants"]["crossformer_bench.envs.aloha.uncap"]
+    assert "PEN_HIGH" in uncap and "PEN_YAW" in uncap
+    assert "crossformer_bench.envs.aloha.cut_sushi" not in d["constants"]  # another row's
+    assert not any(m.endswith(("expert", "experts")) for m in d["constants"])
+    assert any(k.endswith("uncap.xml") for k in d["scenes"]["crossformer_bench.envs.aloha"])
+    json.dumps(d)  # plain data
+
+
+def test_a_changed_range_changes_that_rows_fingerprint_only(fresh, monkeypatch):
+    from crossformer_bench.envs.aloha import uncap
+
+    before = {e: row_fingerprint("extended", e, 64) for e in (UNCAP, SUSHI)}
+    monkeypatch.setattr(uncap, "PEN_HIGH", np.asarray(uncap.PEN_HIGH) + 0.01)
+    fingerprint.clear_cache()
+    assert row_fingerprint("extended", UNCAP, 64) != before[UNCAP]
+    assert row_fingerprint("extended", SUSHI, 64) == before[SUSHI]
+
+
+def test_run_json_records_fingerprints_and_refuses_a_changed_env(run_toy, tmp_path, fresh):
+    run_toy("scripted", trials=2, protocol="extended")
+    path = tmp_path / "run" / "run.json"
+    stored = json.loads(path.read_text())
+    assert set(stored["fingerprints"]) == {TOY_ID}
+    run_toy("scripted", trials=2, protocol="extended")  # same env: resumes
+    stored["fingerprints"][TOY_ID] = "000000000000"
+    path.write_text(json.dumps(stored))
+    with pytest.raises(RunConfigMismatch, match="not today's"):
+        run_toy("scripted", trials=2, protocol="extended")
+    assert json.loads(path.read_text()) == stored  # nothing rewritten
