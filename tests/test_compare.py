@@ -113,9 +113,11 @@ def test_unreadable_runs_name_the_problem_and_are_not_rewritten(tmp_path):
     path = _run(tmp_path, "a", _success(UNCAP, [1, 0]))
     text = (path / "episodes.jsonl").read_text() + '{"env_id": "CrossFormer/ALOHA-Unc'
     (path / "episodes.jsonl").write_text(text)
-    with pytest.raises(CompareError, match="episodes.jsonl:3"):
-        load_run(path)
+    assert len(load_run(path).scores) == 2  # a killed run's last line: skipped, not rewritten
     assert (path / "episodes.jsonl").read_text() == text
+    (path / "episodes.jsonl").write_text('{"env_id": 1}\n' + text)
+    with pytest.raises(CompareError, match="episodes.jsonl:1"):
+        load_run(path)
     with pytest.raises(CompareError, match="neither a run folder"):
         load_run(tmp_path / "missing")
     bad = _run(tmp_path, "nan", [(UNCAP, 1, float("nan"))])

@@ -148,3 +148,20 @@ def test_an_average_over_part_of_the_table_says_which_part(tmp_path):
     write_csv(report, tmp_path / "r.csv")
     tasks = [line.split(",")[3] for line in (tmp_path / "r.csv").read_text().splitlines()]
     assert f"average ({2} of {n} rows)" in tasks and "average" in tasks
+
+
+def test_cells_marked_where_paired_tests_tell_columns_apart_and_the_transfer_table(tmp_path):
+    cf = _run(tmp_path / "cf", {SPOON: [1] * 20, UNCAP: [1, 0] * 10}, protocol="extended")
+    sr = _run(tmp_path / "sr", {SPOON: [0] * 20, UNCAP: [0, 1] * 10}, protocol="extended")
+    bp = _run(tmp_path / "bp", {SPOON: [1] * 20}, protocol="extended")
+    report = build_report([("CrossFormer", [cf]), ("Single-Robot", [sr]), ("Best Prior", [bp])])
+    spoon = report.paired["CrossFormer"].rows[0]
+    assert spoon.p_value == pytest.approx(2 * 0.5**20)  # 20 seeds only the CrossFormer solves
+    text = render_markdown(report)
+    row = next(line for line in text.splitlines() if "Put the spoon" in line)
+    assert row.count("(20) ▲") == 2 and "▼" not in row  # CrossFormer and Best Prior over SR
+    uncap = next(line for line in text.splitlines() if "Uncap the pen" in line)
+    assert "▲" not in uncap and "▼" not in uncap  # 10 discordant each way: cannot tell
+    transfer = text.split("## Transfer, paired")[1]
+    assert "| CrossFormer - Single-Robot | WidowX | 20 | +1.00 [+1.00, +1.00] |" in transfer
+    assert "| CrossFormer - Best Prior | WidowX | 20 | +0.00 [+0.00, +0.00] | 1 |" in transfer

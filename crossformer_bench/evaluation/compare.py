@@ -110,7 +110,8 @@ def resolve_run(ref: str | Path, board_runs: Path = BOARD_RUNS) -> Path:
 
 
 def load_run(ref: str | Path, board_runs: Path = BOARD_RUNS) -> Run:
-    """Read a run folder's ``run.json`` and ``episodes.jsonl`` (never writing to either)."""
+    """Read a run folder's ``run.json`` and ``episodes.jsonl`` (never writing to either; a
+    cut-short last line, a killed run's, is skipped)."""
     path = resolve_run(ref, board_runs)
     try:
         config = json.loads((path / CONFIG_FILE).read_text(encoding="utf-8"))
@@ -122,11 +123,18 @@ def load_run(ref: str | Path, board_runs: Path = BOARD_RUNS) -> Run:
     if not episodes.exists():
         raise CompareError(f"{path}: no {EPISODES_FILE}; nothing to compare")
     scores: dict[tuple[str, int], float] = {}
-    for i, line in enumerate(episodes.read_text(encoding="utf-8").splitlines(), start=1):
+    text = episodes.read_text(encoding="utf-8")
+    lines = text.splitlines()
+    for i, line in enumerate(lines, start=1):
         if not line.strip():
             continue
         try:
             e = json.loads(line)
+        except ValueError as err:
+            if i == len(lines) and not text.endswith("\n"):
+                break  # the last line of a killed run, cut short
+            raise CompareError(f"{episodes}:{i}: not an episode record ({err})") from None
+        try:
             env_id, seed = e["env_id"], int(e["seed"])
             metric = spec.ENVS[env_id].metric
             score = float(e["score"])
@@ -137,6 +145,20 @@ def load_run(ref: str | Path, board_runs: Path = BOARD_RUNS) -> Run:
             raise CompareError(f"{episodes}:{i}: score {score} is not finite")
         scores[(env_id, seed)] = value
     return Run(str(ref), path, config, scores)
+
+
+def merge_runs(name: str, refs: Sequence[str | Path], board_runs: Path = BOARD_RUNS) -> Run:
+    """One run of several folders that hold different rows (a report column), their episodes
+    and fingerprints pooled; the folders must agree on ``SAME_EPISODES``."""
+    runs = [load_run(r, board_runs) for r in refs]
+    check_comparable(runs)
+    scores: dict[tuple[str, int], float] = {}
+    prints: dict[str, str] = {}
+    for r in runs:
+        scores.update(r.scores)
+        prints.update(r.config.get("fingerprints") or {})
+    config = {**runs[0].config, "fingerprints": prints}
+    return Run(name, runs[0].path, config, scores)
 
 
 def check_comparable(runs: Sequence[Run]) -> None:
@@ -201,12 +223,13 @@ def _stratified_means(
 
 
 def _interval(samples: np.ndarray, observed: float) -> tuple[tuple[float, float], float]:
-    """A percentile 95% interval and the two-sided bootstrap p-value of a zero difference."""
+    """A percentile 95% interval and the two-sided bootstrap p-value of a zero difference (at
+    least one over the resamples: no smaller p can be told from them)."""
     lo, hi = np.quantile(samples, [0.025, 0.975])
     if np.ptp(samples) == 0:
         return (float(lo), float(hi)), 1.0 if observed == 0 else 0.0
     tail = min(np.mean(samples <= 0), np.mean(samples >= 0))
-    return (float(lo), float(hi)), float(min(1.0, 2 * tail))
+    return (float(lo), float(hi)), float(np.clip(2 * tail, 1 / len(samples), 1.0))
 
 
 def compare_runs(

@@ -9,6 +9,11 @@ columns beside ours, a CSV of the same numbers, and two bar plots after the pape
 (each embodiment's average per column) and 5 (WidowX and LoCoBot, where the paper compares with
 the aligned-action policy of Yang et al. 2024).
 
+Each cell is marked where it differs from the Single-Robot column's on the seeds both ran
+(``compare``: McNemar or Wilcoxon per row, Holm over the rows of a column; the embodiment
+averages by a paired bootstrap), and a transfer table gives the CrossFormer minus the
+Single-Robot and minus the Best Prior per embodiment, the paper's question asked paired.
+
 Runs of different protocols or benchmark versions never share a report: their numbers do not
 compare. Reading a run never changes it (a cut-short last episode line is skipped, not
 rewritten).
@@ -26,6 +31,13 @@ from pathlib import Path
 from typing import Any
 
 from crossformer_bench import spec
+from crossformer_bench.evaluation.compare import (
+    CompareError,
+    Comparison,
+    Run,
+    compare_runs,
+    merge_runs,
+)
 from crossformer_bench.evaluation.protocol import get_protocol
 from crossformer_bench.evaluation.results import (
     TaskResult,
@@ -44,6 +56,11 @@ PAPER_COLUMNS = (
     ("CrossFormer", "paper_score"),
 )
 FIG5_EMBODIMENTS = ("WidowX", "LoCoBot")
+# The column every other is tested against, and the transfer table's (column, against) pairs.
+REFERENCE_COLUMN = "Single-Robot"
+TRANSFER = (("CrossFormer", "Single-Robot"), ("CrossFormer", "Best Prior"))
+ALPHA = 0.05
+HIGHER, LOWER = "▲", "▼"
 
 
 class ReportError(ValueError):
@@ -191,6 +208,10 @@ class Report:
     rows: tuple[spec.EnvSpec, ...]
     protocol: str
     benchmark_version: str
+    # Each column against ``REFERENCE_COLUMN`` (by label), and the ``TRANSFER`` comparisons,
+    # paired on the paper rows' shared seeds.
+    paired: dict[str, Comparison]
+    transfer: tuple[Comparison, ...]
 
 
 def build_report(columns: Sequence[tuple[str, Sequence[str | Path]]]) -> Report:
@@ -211,7 +232,45 @@ def build_report(columns: Sequence[tuple[str, Sequence[str | Path]]]) -> Report:
     ((protocol, version),) = seen
     held = {env_id for c in built for env_id in c.rows}
     rows = tuple(s for s in spec.ENVS.values() if s.id in held)
-    return Report(tuple(built), rows, protocol, version)
+    merged = {c.label: _paper_rows(merge_runs(c.label, c.runs)) for c in built}
+    paired = {}
+    for c in built:
+        if c.label != REFERENCE_COLUMN and REFERENCE_COLUMN in merged:
+            comparison = _paired(merged[c.label], merged[REFERENCE_COLUMN])
+            if comparison is not None:
+                paired[c.label] = comparison
+    transfer = [_paired(merged[a], merged[b]) for a, b in TRANSFER if a in merged and b in merged]
+    return Report(tuple(built), rows, protocol, version, paired, tuple(t for t in transfer if t))
+
+
+def _paper_rows(run: Run) -> Run:
+    scores = {k: v for k, v in run.scores.items() if not spec.ENVS[k[0]].beside_paper}
+    return Run(run.name, run.path, run.config, scores)
+
+
+def _paired(a: Run, b: Run) -> Comparison | None:
+    """``a`` against ``b`` on their shared seeds; None where they share none."""
+    if not set(a.scores) & set(b.scores):
+        return None
+    try:
+        return compare_runs(a, b, alpha=ALPHA)
+    except CompareError as e:
+        raise ReportError(f"columns {a.name!r} and {b.name!r}: {e}") from None
+
+
+def _mark(report: Report, label: str, key: str) -> str:
+    """``HIGHER``/``LOWER`` where column ``label`` differs from the reference on row (env id)
+    or embodiment ``key`` (paired, Holm over rows; bootstrap for embodiments)."""
+    c = report.paired.get(label)
+    if c is None:
+        return ""
+    for r in c.rows:
+        if r.env_id == key and r.p_holm < c.alpha:
+            return f" {HIGHER if r.diff > 0 else LOWER}"
+    for g in c.groups:
+        if g.label == key and g.p_value < c.alpha:
+            return f" {HIGHER if g.diff > 0 else LOWER}"
+    return ""
 
 
 def _cell(score: Score | None) -> str:
@@ -274,14 +333,17 @@ def render_markdown(report: Report) -> str:
     for embodiment in embodiments:
         group = [r for r in report.rows if r.embodiment == embodiment]
         for i, r in enumerate(group):
-            ours = " | ".join(_cell(c.rows.get(r.id)) for c in cols)
+            ours = " | ".join(_cell(c.rows.get(r.id)) + _mark(report, c.label, r.id) for c in cols)
             paper = " | ".join(_paper(getattr(r, f)) for _, f in PAPER_COLUMNS)
             if r.beside_paper:
                 paper = " | ".join("" for _ in PAPER_COLUMNS)
             first = embodiment if i == 0 else ""
             lines.append(f"| {first} | {task_text(r)} | {ours} | {paper} |")
         if sum(not r.beside_paper for r in group) > 1:
-            ours = " | ".join(_cell(c.embodiments.get(embodiment)) for c in cols)
+            ours = " | ".join(
+                _cell(c.embodiments.get(embodiment)) + _mark(report, c.label, embodiment)
+                for c in cols
+            )
             blanks = " | ".join("" for _ in PAPER_COLUMNS)
             lines.append(f"| | *{embodiment} average* | {ours} | {blanks} |")
     paper = _paper_averages(report.rows)
@@ -305,11 +367,44 @@ def render_markdown(report: Report) -> str:
         "averages are 0.68 / 0.51 / 0.73. Simulation scores and real-robot scores are different "
         "measurements: compare the ordering of the columns, not the numbers.",
     ]
+    if report.paired:
+        notes.append(
+            f"{HIGHER} / {LOWER}: higher / lower than the {REFERENCE_COLUMN} column on the seeds "
+            f"both ran, at level {ALPHA}: per row McNemar's exact test (success) or Wilcoxon's "
+            "signed-rank test, Holm-corrected over the column's rows; per embodiment a paired "
+            "bootstrap over seeds within rows. Unmarked: the data cannot tell them apart."
+        )
     for c in cols:
         runs = ", ".join(f"`{r}`" for r in c.runs)
         notes.append(f"{c.label}: {', '.join(c.policies)} ({runs}).")
     lines += [""] + [f"- {note}" for note in notes]
+    lines += _transfer_lines(report)
     return "\n".join(lines) + "\n"
+
+
+def _transfer_lines(report: Report) -> list[str]:
+    """The transfer table: per embodiment and overall, ``a`` minus ``b`` paired."""
+    if not report.transfer:
+        return []
+    lines = [
+        "",
+        "## Transfer, paired",
+        "",
+        "Per embodiment (trials pooled over its paper rows) and overall (the embodiments' mean): "
+        "the difference on the seeds both columns ran, its 95% paired-bootstrap interval and "
+        "two-sided p-value.",
+        "",
+        "| Comparison | Embodiment | Pairs | Difference [95%] | p | Verdict |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for c in report.transfer:
+        for i, g in enumerate(c.groups):
+            name = f"{c.a} - {c.b}" if i == 0 else ""
+            lines.append(
+                f"| {name} | {g.label} | {g.pairs} | {g.diff:+.2f} [{g.ci[0]:+.2f}, "
+                f"{g.ci[1]:+.2f}] | {g.p_value:.3g} | {g.verdict(c.alpha, c.a, c.b)} |"
+            )
+    return lines
 
 
 def _ci_words(proto) -> str:
