@@ -25,7 +25,13 @@ from crossformer_bench.evaluation import (
     render_markdown,
     summarize,
 )
-from crossformer_bench.evaluation.runner import EpisodeLogError, RunConfigMismatch, RunLocked, plan
+from crossformer_bench.evaluation.runner import (
+    EpisodeLogError,
+    RunConfigMismatch,
+    RunLocked,
+    parse_latency,
+    plan,
+)
 from crossformer_bench.fileio import atomic_write
 from crossformer_bench.parallel import BACKENDS, RayUnavailable, check_backend, import_ray
 from crossformer_bench.policies import (
@@ -245,6 +251,14 @@ def evaluate_cmd(
             "own, e.g. the vint policy's distance head). The metric is ground truth either way.",
         ),
     ] = "truth",
+    latency_ms: Annotated[
+        str | None,
+        typer.Option(
+            help="Inference latency in the loop: the env keeps stepping (the rest of the last "
+            "chunk) for this many ms of each query, at the row's control rate; 'measured' takes "
+            "each forward pass's own time. Recorded in run.json.",
+        ),
+    ] = None,
     backend: BackendOption = "process",
     ray_address: RayAddressOption = None,
     env_ids: Annotated[
@@ -294,6 +308,10 @@ def evaluate_cmd(
         raise typer.BadParameter(
             f"unknown localizer {localizer!r}; valid: truth, policy", param_hint="--localizer"
         )
+    try:
+        latency = parse_latency(latency_ms)
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="--latency-ms") from None
     if localizer == "policy" and not hasattr(factory, "localizer"):
         raise typer.BadParameter(
             f"policy {policy!r} has no localizer (the vint policy has one)",
@@ -321,6 +339,7 @@ def evaluate_cmd(
         url=url,
         execution=execution,
         localizer=None if localizer == "truth" else localizer,
+        latency=latency,
     )
 
     columns = (

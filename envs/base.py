@@ -151,6 +151,7 @@ class MujocoTaskEnv(gym.Env):
         self._task: dict[str, Any] = {}
         self._steps = 0
         self._success_ever = False
+        self._held: tuple[np.ndarray, int] | None = None
         self.requested_variant: str | None = None
         self.variant: str | None = None
 
@@ -259,6 +260,7 @@ class MujocoTaskEnv(gym.Env):
         mujoco.mj_forward(self.model, self.data)
         self._steps = 0
         self._success_ever = False
+        self._held = None
         self._warnings = self._warning_counts()
         info = {"task": self._task, **self._step_info()}
         if self.variant is not None:
@@ -308,10 +310,27 @@ class MujocoTaskEnv(gym.Env):
                 return f"MuJoCo warning: {reason} at t={d.time:.3f}s"
         return None
 
+    def idle_action(self, last: np.ndarray) -> np.ndarray:
+        """What the robot runs on a step no new command reaches (a latency run,
+        ``policies.latency``): the last command, as joint targets and velocity commands keep;
+        an env of delta commands returns its no-motion command instead."""
+        return last
+
+    def hold_action(self, action: Any, substeps: int) -> None:
+        """Keep ``action`` running for the first ``substeps`` physics substeps of the next step,
+        which then switches to its own action: a command that lands mid-step (latency below a
+        control period, ``policies.latency``)."""
+        if not 0 < substeps < self.n_substeps:
+            raise ValueError(f"substeps must be in 1..{self.n_substeps - 1}, got {substeps}")
+        self._held = (self.check_action(action), int(substeps))
+
     def step(self, action: Any):
         act = self.check_action(action)
-        self._apply_action(act)
-        for _ in range(self.n_substeps):
+        held, self._held = self._held, None
+        self._apply_action(act if held is None else held[0])
+        for i in range(self.n_substeps):
+            if held is not None and i == held[1]:
+                self._apply_action(act)
             mujoco.mj_step(self.model, self.data)
             self._after_substep()
         # Checked once a control step: MuJoCo counts its warnings (and resets a state whose qacc

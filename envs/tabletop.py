@@ -220,6 +220,12 @@ class ArmTabletopEnv(SceneQueries, MujocoTaskEnv):
     def _apply_action(self, action: np.ndarray) -> None:
         self.controller.apply(self.data, action)
 
+    def idle_action(self, last: np.ndarray) -> np.ndarray:
+        """No new command: no motion (the six deltas zero), the gripper where it was told."""
+        idle = np.zeros_like(last)
+        idle[6:] = last[6:]
+        return idle
+
     def _step_info(self) -> dict[str, Any]:
         return {
             "tcp_pos": self.robot.tcp_pos(self.data),

@@ -167,15 +167,20 @@ class ChunkExecutor:
         ``next_action``): receding when the queue is empty, ensemble every step."""
         return self.mode == "ensemble" or not self._queue
 
-    def push(self, chunk: np.ndarray) -> None:
-        """Take in the policy's chunk for this step's observation: from ``policy.act`` here, or
-        computed outside (a batched call for several envs' executors)."""
+    def _checked(self, chunk: np.ndarray) -> np.ndarray:
         chunk = np.asarray(chunk, dtype=np.float64)
         if chunk.ndim != 2 or chunk.shape[0] < 1 or chunk.shape[1] != self._dim:
             raise ValueError(
                 f"policy {self.policy.name!r} returned an action chunk of shape {chunk.shape}; "
                 f"expected (horizon >= 1, {self._dim})"
             )
+        return chunk
+
+    def push(self, chunk: np.ndarray, seconds: float | None = None) -> None:
+        """Take in the policy's chunk for this step's observation: from ``policy.act`` here, or
+        computed outside (a batched call for several envs' executors). ``seconds``, how long
+        the call took, matters only to an executor that models latency."""
+        chunk = self._checked(chunk)
         if self.mode == "receding":
             n = len(chunk) if self.execute is None else min(self.execute, len(chunk))
             self._queue.extend(chunk[:n])
@@ -192,16 +197,31 @@ class ChunkExecutor:
             action = self._queue.popleft()
         else:
             self._history = [(s, c) for s, c in self._history if self._t - s < len(c)]
-            preds = np.asarray([c[self._t - s] for s, c in self._history])
-            weights = np.exp(-self.ensemble_k * np.arange(len(preds)))
-            action = weights @ preds / weights.sum()
+            action = self._ensembled()
         self._t += 1
+        return self._emit(action)
+
+    def _ensembled(self) -> np.ndarray:
+        """The weighted mean of every prediction in ``_history`` for step ``_t`` (valid ones)."""
+        preds = np.asarray([c[self._t - s] for s, c in self._history])
+        weights = np.exp(-self.ensemble_k * np.arange(len(preds)))
+        return weights @ preds / weights.sum()
+
+    def _emit(self, action: np.ndarray) -> np.ndarray:
+        """``action`` clipped to the action space (counted in ``clipped``), in its dtype."""
         clipped = np.clip(action, self._low, self._high)
         if not np.array_equal(clipped, action):
             self.clipped += 1
-        return clipped.astype(self.policy.action_space.dtype).reshape(
-            self.policy.action_space.shape
-        )
+        return self._typed(clipped)
+
+    def _typed(self, action: np.ndarray) -> np.ndarray:
+        space = self.policy.action_space
+        return action.astype(space.dtype).reshape(space.shape)
+
+    def held(self) -> tuple[np.ndarray, int] | None:
+        """The action that keeps running for the first substeps of this step, and how many,
+        where a chunk arrived mid-step (``LatencyExecutor``); None here."""
+        return None
 
     def __call__(self, observation: dict[str, Any]) -> np.ndarray:
         """This step's action, asking the policy for a chunk when one is needed (else showing it

@@ -41,6 +41,8 @@ class ToyReachEnv(gym.Env):
     the target; the episode terminates on success."""
 
     metadata = {"render_modes": []}
+    # A control step of 0.1 s in ten substeps, so latency runs can land a command mid-step.
+    dt, n_substeps = 0.1, 10
 
     def __init__(self, image_size: int = 8):
         self.observation_space = spaces.Dict(
@@ -64,7 +66,14 @@ class ToyReachEnv(gym.Env):
         self._target = self.np_random.uniform(-1, 1, 2).astype(np.float32)
         return self._obs(), {"task": {"language_instruction": TOY_SPEC.task}}
 
+    def hold_action(self, action, substeps: int) -> None:
+        self._held = (np.asarray(action, np.float32), substeps)
+
     def step(self, action):
+        held, self._held = getattr(self, "_held", None), None
+        if held is not None:  # the held action for its share of the step, then the new one
+            share = held[1] / self.n_substeps
+            action = share * held[0] + (1 - share) * np.asarray(action, np.float32)
         self._pos = np.clip(self._pos + action, -1, 1).astype(np.float32)
         success = bool(np.linalg.norm(self._pos - self._target) < 0.05)
         info = {"is_success": success, "score": float(success)}

@@ -10,6 +10,7 @@ refuses to mix in episodes of a different configuration.
 from __future__ import annotations
 
 import json
+import math
 import os
 import socket
 import sys
@@ -32,6 +33,7 @@ from crossformer_bench.parallel import check_backend, run_jobs
 from crossformer_bench.policies import ChunkExecutor, PolicyUnavailable, make_policy
 from crossformer_bench.policies.base import act_batch
 from crossformer_bench.policies.config_checks import parse_execution
+from crossformer_bench.policies.latency import MEASURED, LatencyExecutor
 from crossformer_bench.spec import EMBODIMENTS, EnvSpec
 
 EPISODES_FILE = "episodes.jsonl"
@@ -77,6 +79,9 @@ class RunConfig:
     # Where a navigation env's localizer comes from: None, the ground truth (the default), or
     # "policy", the policy's own (``policy.localizer()``, e.g. the ViNT-like distance head).
     localizer: str | None = None
+    # Inference latency in the loop (``policies.latency``): milliseconds as text ("50"), or
+    # "measured" (each forward pass's own time); None: the world waits for the policy.
+    latency: str | None = None
 
 
 @dataclass(frozen=True)
@@ -372,8 +377,37 @@ def _slot(job: Job, slot: int, cache: Cache) -> tuple[gym.Env, ChunkExecutor]:
         execution = policy.chunk_execution()
         head = EMBODIMENTS[spec.embodiment].head
         execution.update(parse_execution(cfg.execution or "").get(head, {}))
-        cache[(spec.id, slot)] = (env, ChunkExecutor(policy, **execution))
+        cache[(spec.id, slot)] = (env, _executor(policy, env, cfg, execution))
     return cache[(spec.id, slot)]
+
+
+def parse_latency(text: str | float | None) -> str | None:
+    """``--latency-ms``'s value as ``RunConfig.latency`` holds it: milliseconds (``"50"``,
+    ``"12.5"``), ``"measured"``, or None for none (0 too: the world waits for the policy)."""
+    if text is None:
+        return None
+    if str(text).strip() == MEASURED:
+        return MEASURED
+    try:
+        ms = float(text)
+    except ValueError:
+        raise ValueError(
+            f"latency must be milliseconds >= 0 or {MEASURED!r}, got {text!r}"
+        ) from None
+    if not math.isfinite(ms) or ms < 0:
+        raise ValueError(f"latency must be milliseconds >= 0 or {MEASURED!r}, got {text!r}")
+    return None if ms == 0 else f"{ms:g}"
+
+
+def _executor(policy, env: gym.Env, cfg: RunConfig, execution: dict[str, Any]) -> ChunkExecutor:
+    if cfg.latency is None:
+        return ChunkExecutor(policy, **execution)
+    u = env.unwrapped
+    if not hasattr(u, "hold_action"):
+        raise ValueError(f"{cfg.latency} ms latency needs an env with substeps; {u} has none")
+    ms = MEASURED if cfg.latency == MEASURED else float(cfg.latency)
+    idle = getattr(u, "idle_action", None)
+    return LatencyExecutor(policy, ms, dt=u.dt, substeps=u.n_substeps, idle=idle, **execution)
 
 
 def _use_policy_localizer(env: gym.Env, policy, env_id: str) -> None:
@@ -403,6 +437,9 @@ class _Episode:
 
     def step(self) -> None:
         action = self.executor.next_action()
+        held = self.executor.held()
+        if held is not None:
+            self.env.unwrapped.hold_action(*held)
         if self.recorder:
             self.recorder.step(self.steps, self.obs, action, self.info)
         self.obs, _, terminated, truncated, self.info = self.env.step(action)
@@ -421,9 +458,14 @@ class _Episode:
             self.recorder.close()
 
     def record(self) -> dict[str, Any]:
-        return _record(
+        out = _record(
             self.job, self.info, self.steps, self.wall_s, self.executor.clipped, self.error
         )
+        latencies = getattr(self.executor, "latencies_ms", None)
+        if latencies is not None:  # the mean over its queries but the first, which is free
+            delayed = latencies[1:]
+            out["latency_ms"] = round(sum(delayed) / len(delayed), 3) if delayed else None
+        return out
 
 
 def run_episodes(jobs: Sequence[Job], cache: Cache) -> list[dict[str, Any]]:
@@ -445,15 +487,17 @@ def run_episodes(jobs: Sequence[Job], cache: Cache) -> list[dict[str, Any]]:
         while live:
             ask = [e for e in live if e.executor.needs_query()]
             current = [e.job for e in ask]
+            start = time.perf_counter()
             chunks = act_batch(
                 [e.executor.policy for e in ask], [e.obs for e in ask], errors=PolicyUnavailable
             )
+            seconds = time.perf_counter() - start
             for e, chunk in zip(ask, chunks, strict=True):
                 current = [e.job]
                 if isinstance(chunk, PolicyUnavailable):
                     e.fail(chunk)  # a remote policy gone: this episode fails, the others go on
                 else:
-                    e.executor.push(chunk)
+                    e.executor.push(chunk, seconds)
             asked = {id(e) for e in ask}
             for e in live:
                 if id(e) not in asked:
