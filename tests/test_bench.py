@@ -26,6 +26,11 @@ TINY = {
         + ["--trials", "2", "--workers", "1", "--root", "{data}/modes", CARROT],
         "single_arm=all",
     ),
+    "latency_sweep.py": (
+        ["--latencies", "0,300", "--trials", "2", "--image-size", "16", "--root", "{data}/lat"]
+        + ["--out", "{data}/latdocs", f"crossformer:{{data}}/ckpt/best:{CARROT}"],
+        "latency.md",
+    ),
     "loader_speed.py": (["{data}", "--batch", "2", "--batches", "2"], "samples/s"),
     "train_speed.py": (
         ["{data}", "--config", "tiny", "--steps", "1", "--batch", "2", "--workers", "0", "1"]
