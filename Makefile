@@ -7,7 +7,7 @@ SUITE ?= paper
 POLICY ?= scripted
 WORKERS ?= 2
 
-.PHONY: setup demo test lint clean
+.PHONY: setup demo test lint docs tables clean
 
 setup: $(STAMP)
 
@@ -31,5 +31,13 @@ lint: $(STAMP)
 test: lint
 	$(VENV)/bin/python -m pytest -q || [ $$? -eq 5 ]
 
+# The generated tables (README.md, docs/) from the spec and the board, then the docs site into
+# site/; a broken link fails (tests/test_docs.py builds it too).
+tables: $(STAMP)
+	$(PY) docs/scripts/readme_tables.py
+
+docs: tables
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict
+
 clean:
-	rm -rf $(VENV) results .pytest_cache .ruff_cache
+	rm -rf $(VENV) results site .pytest_cache .ruff_cache

@@ -8,7 +8,8 @@ the same seed on the first ``--episodes`` training episodes of the dataset (no a
 constant learning rate, batch 32), once per token kind, and prints the fit (R^2 of each action
 dimension, first action of the chunk, on those same windows) every 100 steps, side by side.
 This is a fitting test, not a generalisation one: a model that cannot fit 20 episodes in 600
-steps has no chance on 400. Measured on widowx_sim with the defaults (README, "Image tokens"):
+steps has no chance on 400. Measured on widowx_sim with the defaults
+(docs/training/crossformer.md, "Image tokens"):
 after 600 steps grid tokens fitted the TCP's x, y, z motion to R^2 0.06 / 0.02 / 0.27 and the
 gripper to 0.18, projected ones to 0.51 / 0.78 / 0.50 and 0.63.
 """

@@ -1,4 +1,4 @@
-"""The benchmark's spec tables (DESIGN.md sections 3 and 4) as data.
+"""The benchmark's spec tables (docs/DESIGN.md sections 3 and 4) as data.
 
 Registration, the evaluation protocol, the results table and the CLI all read these tables; nothing
 else lists heads, observation keys or env ids by hand.
@@ -26,8 +26,8 @@ GOAL_IMAGE_NAV = "goal_image_nav"
 STEP_GOALS = MappingProxyType({IMAGE_NAV: GOAL_IMAGE_NAV})
 PROPRIO_DIMS = MappingProxyType({PROPRIO_BIMANUAL: 14, PROPRIO_QUADRUPED: 59})
 
-# Task keys: they travel in the reset ``info["task"]`` dict, not in the observation (see README,
-# "Where the task travels").
+# Task keys: they travel in the reset ``info["task"]`` dict, not in the observation (see
+# docs/environments/index.md, "Where the task travels").
 LANGUAGE_INSTRUCTION = "language_instruction"
 
 
@@ -426,7 +426,7 @@ ENVS: MappingProxyType[str, EnvSpec] = MappingProxyType(
     }
 )
 
-# Headroom targets on the extended protocol (DESIGN.md; the headroom issue): every evaluated row's
+# Headroom targets on the extended protocol (docs/DESIGN.md section 8): every evaluated row's
 # expert scores at least EXPERT_FLOOR and random at most RANDOM_CEILING; the blind policies
 # (``replay``, ``mean-action``) stay under BLIND_CEILING by metric (navigation's metric gives
 # partial credit for driving part of the way). Go1's normalised reward has no targets: standing

@@ -2,8 +2,8 @@
 
 The experts reach the spec's floor; the blind policies (``replay``, ``mean-action``) and
 ``random`` stay under the spec's ceilings on every success and navigation row; on Go1's
-normalised reward they are only run (the README reports them). Each check runs the first TRIALS
-seeds of the extended protocol."""
+normalised reward they are only run (docs/results/index.md reports them). Each check runs the
+first TRIALS seeds of the extended protocol."""
 
 import pytest
 

@@ -91,5 +91,5 @@ def test_a_shipped_checkpoint_acts_on_every_row_its_data_trained(name, env_id):
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_a_shipped_checkpoint_carries_only_the_heads_its_data_trained(name):
     """No untrained head ships (nor the tokenizers only its embodiments read): the parameter
-    counts the README gives are of weights that trained."""
+    counts docs/training/index.md gives are of weights that trained."""
     assert set(SHIPPED[name]["heads"]) == TRAINED_HEADS[name]

@@ -40,7 +40,8 @@ GENERATOR_ENV_KWARGS = MappingProxyType(
     }
 )
 DEFAULT_NOISE = 0.1
-IMAGE_SIZE = 64  # stored image resolution: enough to train on at CPU scale (DESIGN section 9)
+# Stored image resolution: enough to train on at CPU scale (docs/DESIGN.md section 9).
+IMAGE_SIZE = 64
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Train the Go1 RL expert with stable-baselines3 PPO (``crossformer-bench train-expert go1``).
 
-Recipe (DESIGN.md section 9, measured on this project's CPU): 8 ``DummyVecEnv`` copies of
+Recipe (docs/DESIGN.md section 9, measured on this project's CPU): 8 ``DummyVecEnv`` copies of
 ``Go1WalkEnv`` behind ``VecNormalize``, PPO with n_steps 512, batch 1024, 5 epochs, a 256x256 ELU
 MLP, actions ``standing pose + 0.35 a`` (see ``expert.to_joint_targets``), the policy observing
 ``proprio_quadruped`` without the world quaternion (heading error sin/cos instead of raw yaw).

@@ -31,7 +31,7 @@ PUSH_EVERY = 100  # control steps (5 s) between pushes, on average
 PUSH_JITTER = 30  # +- steps around each push's nominal time
 # m/s: the largest horizontal velocity change of a push. At 0.4 the robust expert fell in 3 of
 # the extended protocol's 10 runs (a score of 0.89); at 0.3 in none of them, while the flat-data
-# MLP still falls in every run (README, "Headroom, measured").
+# MLP still falls in every run (docs/results/headroom.md, "The Go1 rows").
 PUSH_SPEED = 0.3
 
 

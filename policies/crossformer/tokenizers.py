@@ -125,7 +125,8 @@ class ProprioTokenizer(nn.Module):
     A linear map shared by the scalars (``x * w + b``) puts every token on one line, so the
     transformer has to read a joint's value back from a magnitude along ``w``; weights of its own
     per scalar and a hidden layer give each value its own embedding (``hidden`` 0: one linear
-    map per scalar). The README's "Go1 and the proprio tokens" has the measurement.
+    map per scalar). docs/training/crossformer.md, "Go1 and the proprio tokens", has the
+    measurement.
     """
 
     def __init__(self, dims: int, token_dim: int, hidden: int):
