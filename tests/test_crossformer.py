@@ -213,6 +213,31 @@ def test_projected_tokens_shape_and_legacy_configs():
     assert get_config("cpu").encoder.tokens == "projected"
 
 
+def test_a_head_window_reads_only_the_last_frames_and_old_configs_keep_the_whole():
+    torch.manual_seed(0)
+    cfg = get_config("tiny", window=4, head_window={"single_arm": 2})
+    net = CrossFormerModel(cfg).eval()
+    batch = example_batch(cfg, "WidowX", batch_size=2)
+    out = net.predict(batch)["single_arm"]
+    early = batch["observation"]["image_primary"].clone()
+    early[:, :2] = 0  # the two frames the arm's window does not reach
+    changed = {**batch, "observation": {**batch["observation"], "image_primary": early}}
+    assert torch.equal(net.predict(changed)["single_arm"], out)
+    late = batch["observation"]["image_primary"].clone()
+    late[:, -1] = 0
+    changed = {**batch, "observation": {**batch["observation"], "image_primary": late}}
+    assert not torch.equal(net.predict(changed)["single_arm"], out)
+    nav = example_batch(cfg, "LoCoBot", batch_size=2)
+    assert net.predict(nav)["nav"].shape[1] == 4  # the nav head keeps the whole window
+    assert cfg.readouts_of("single_arm") == 2 and cfg.window_of("nav") == 4
+    legacy = {k: v for k, v in cfg.to_dict().items() if k != "head_window"}
+    assert CrossFormerConfig.from_dict(legacy).head_window == {}
+    with pytest.raises(ValueError, match="head_window"):
+        get_config("tiny", head_window={"single_arm": 3})  # past the window of 2
+    assert get_config("cpu").window_of("single_arm") == 2
+    assert get_config("cpu_paper_window").window_of("single_arm") == 5
+
+
 def test_tiny_model_overfits_a_tiny_dataset():
     """Two embodiments, four fixed samples: the L1 falls to near zero (under 0.05 of the first
     step's by about step 100; 0.028 at 150)."""

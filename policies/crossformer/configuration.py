@@ -154,7 +154,10 @@ class CrossFormerConfig:
     has readouts for.
     ``readout_steps`` gives a head readouts at only its last k timesteps (default: every
     timestep, as the paper; the CPU config keeps ALOHA's 100 readouts at the last step, which
-    halves its context). ``execution`` maps each head to ``ChunkExecutor`` arguments.
+    halves its context). ``head_window`` gives a head's batches only the last k timesteps of
+    the ``window`` (default: all of it): the paper's 5 frames are what navigation needs, and the
+    arms pay for them in encoder passes and context. ``execution`` maps each head to
+    ``ChunkExecutor`` arguments.
     """
 
     name: str = "cpu"
@@ -169,6 +172,7 @@ class CrossFormerConfig:
     proprio_hidden: int = 32
     heads: tuple[str, ...] = tuple(spec.HEADS)
     readout_steps: dict[str, int] = field(default_factory=dict)
+    head_window: dict[str, int] = field(default_factory=dict)
     execution: dict[str, dict[str, Any]] = field(
         default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
     )
@@ -192,14 +196,25 @@ class CrossFormerConfig:
         unknown = [h for h in self.heads if h not in spec.HEADS]
         if unknown or not self.heads:
             bad("heads", self.heads, f"must be a non-empty subset of {tuple(spec.HEADS)}")
+        # Entries of heads the model lacks are allowed (a named config narrowed by ``heads``).
+        for h, k in self.head_window.items():
+            if h not in spec.HEADS or not isinstance(k, int) or not 1 <= k <= self.window:
+                bad("head_window", self.head_window, f"{h!r}: a head, 1..window")
         for h, k in self.readout_steps.items():
-            if h not in self.heads or not isinstance(k, int) or not 1 <= k <= self.window:
-                bad("readout_steps", self.readout_steps, f"{h!r}: a head of the model, 1..window")
+            if h not in spec.HEADS or not isinstance(k, int) or not 1 <= k <= self.window_of(h):
+                bad("readout_steps", self.readout_steps, f"{h!r}: a head, 1..its window")
         check_execution("CrossFormerConfig", self.heads, self.execution)
+
+    # Fields added after checkpoints were shipped, and the value those checkpoints were built with.
+    ADDED: ClassVar[dict[str, Any]] = {"head_window": {}}
+
+    def window_of(self, head: str) -> int:
+        """How many (final) timesteps of the window ``head``'s batches see."""
+        return self.head_window.get(head, self.window)
 
     def readouts_of(self, head: str) -> int:
         """How many (final) timesteps carry ``head``'s readouts."""
-        return self.readout_steps.get(head, self.window)
+        return self.readout_steps.get(head, self.window_of(head))
 
     @property
     def tokens_per_image(self) -> int:
@@ -211,6 +226,8 @@ class CrossFormerConfig:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> CrossFormerConfig:
         """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
+        if isinstance(d, dict):
+            d = {**{k: v for k, v in cls.ADDED.items() if k not in d}, **d}
         check_fields(cls, "CrossFormer", d)
         encoder = EncoderConfig.from_dict(d["encoder"], "CrossFormer")
         return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
@@ -240,11 +257,21 @@ def _paper() -> CrossFormerConfig:
 
 
 def _cpu() -> CrossFormerConfig:
-    """Sized for this project's 2-core CPU (see README, "CPU config"): 64 px, 16 projected tokens
-    an image, ALOHA's readouts at the last step only (measured in ``bench/train_speed.py``)."""
+    """Sized for this project's 2-core CPU (docs/LEARNERS.md): 64 px, 16 projected tokens an
+    image; the paper's 5-frame window for navigation and the quadruped, the arms' last 2 frames
+    and ALOHA's last one (as ACT), its readouts at that step (``bench/train_speed.py``)."""
     return CrossFormerConfig(
-        name="cpu", readout_steps={"bimanual": 1}, encoder=EncoderConfig(tokens="projected")
+        name="cpu",
+        readout_steps={"bimanual": 1},
+        head_window={"single_arm": 2, "bimanual": 1},
+        encoder=EncoderConfig(tokens="projected"),
     )
+
+
+def _cpu_paper_window() -> CrossFormerConfig:
+    """The ``cpu`` config with the paper's 5-frame window on every head (the shipped
+    checkpoints' config until the per-head windows): the ablation's baseline."""
+    return replace(_cpu(), name="cpu_paper_window", head_window={})
 
 
 def _tiny() -> CrossFormerConfig:
@@ -268,7 +295,15 @@ def _small() -> CrossFormerConfig:
     return replace(_cpu(), name="small", layers=2, mlp_dim=256)
 
 
-CONFIGS = MappingProxyType({"paper": _paper, "cpu": _cpu, "small": _small, "tiny": _tiny})
+CONFIGS = MappingProxyType(
+    {
+        "paper": _paper,
+        "cpu": _cpu,
+        "cpu_paper_window": _cpu_paper_window,
+        "small": _small,
+        "tiny": _tiny,
+    }
+)
 
 
 def get_config(name: str, **overrides: Any) -> CrossFormerConfig:

@@ -140,6 +140,7 @@ class CrossFormerModel(nn.Module):
         lang = lang * lang_mask[:, None]
         b, w = batch["observation"]["timestep_pad_mask"].shape
         step_mask = obs["timestep_pad_mask"].bool()
+        position = {name: p[-w:] for name, p in self.position.items() if name != LANGUAGE_GROUP}
         tasks = [
             TokenGroup(
                 LANGUAGE_GROUP,
@@ -159,14 +160,12 @@ class CrossFormerModel(nn.Module):
                     images = torch.cat([images, goal[:, None].expand_as(images)], dim=2)
                 cond = lang.repeat_interleave(w, dim=0) if view.film else None
                 tokens = self.image_encoders[view.encoder](images.flatten(0, 1), cond)
-                tokens = tokens.view(b, w, *tokens.shape[1:]) + self.position[view.group]
+                tokens = tokens.view(b, w, *tokens.shape[1:]) + position[view.group]
                 steps.append(TokenGroup(view.group, tokens, mask))
             else:
                 tokens = self.proprio_tokenizers[key](obs[key].float())
                 steps.append(
-                    TokenGroup(
-                        PROPRIO_GROUPS[key], tokens + self.position[PROPRIO_GROUPS[key]], mask
-                    )
+                    TokenGroup(PROPRIO_GROUPS[key], tokens + position[PROPRIO_GROUPS[key]], mask)
                 )
         for head in heads:
             group = readout_group(head)
@@ -194,6 +193,7 @@ class CrossFormerModel(nn.Module):
         timesteps of the window."""
         keys, present = self.active(batch, all_groups)
         heads = present if heads is None else heads
+        batch = last_steps(batch, max(self.config.window_of(h) for h in heads))
         out = self.transformer(*self.tokenize(batch, keys, heads))
         return {h: self.action_heads[h](out[readout_group(h)]) for h in heads}
 
@@ -201,6 +201,21 @@ class CrossFormerModel(nn.Module):
         """The masked L1 loss (``policies.losses``), each head's weighted by its share of the
         batch, and metrics."""
         return masked_l1(self.predict(batch, all_groups=all_groups), batch)
+
+
+def last_steps(batch: dict, k: int) -> dict:
+    """``batch`` with its observation (and actions) cut to the window's last ``k`` timesteps;
+    the task is per episode and stays. The same batch where it has ``k`` timesteps or fewer."""
+    obs = batch["observation"]
+    if obs["timestep_pad_mask"].shape[1] <= k:
+        return batch
+    cut = {key: v[:, -k:] for key, v in obs.items() if key != "pad_mask_dict"}
+    cut["pad_mask_dict"] = {key: v[:, -k:] for key, v in obs["pad_mask_dict"].items()}
+    out = {**batch, "observation": cut}
+    for key in ("action", "action_pad_mask"):
+        if key in batch:
+            out[key] = batch[key][:, -k:]
+    return out
 
 
 def parameter_count(model: nn.Module) -> int:
