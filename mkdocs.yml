@@ -28,6 +28,7 @@ nav:
       - Tello: environments/tello.md
       - Data-only stand-ins: environments/stand-ins.md
   - Protocols and metrics: protocols.md
+  - Planning trials: PLANNING.md
   - Evaluating your own policy: OWN_POLICY.md
   - Leaderboard: leaderboard.md
   - Datasets and the mixture: DATASETS.md

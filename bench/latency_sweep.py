@@ -72,8 +72,13 @@ def _write(rows, out: Path) -> None:
     from matplotlib.figure import Figure
 
     lines = [
-        f"Score against inference latency ({PROTOCOL} protocol seeds; `bench/latency_sweep.py`)."
-        " p: paired test (McNemar / Wilcoxon) against the first latency on the same seeds.",
+        "# Latency in the loop",
+        "",
+        f"Score against inference latency (`evaluate --latency-ms`; {PROTOCOL} protocol seeds, "
+        "the same at every latency; made by `bench/latency_sweep.py`). p: the paired test "
+        "(McNemar / Wilcoxon) against the first latency on the same seeds.",
+        "",
+        "![Score against latency](latency.png)",
         "",
         "| Policy | Row | Latency (ms) | Score [95%] | Trials | p vs first |",
         "| --- | --- | --- | --- | --- | --- |",

@@ -571,7 +571,7 @@ def train_cmd(
         ),
     ] = None,
 ) -> None:
-    """Train a learned policy on a data mixture (shared trainer; see README, "Training")."""
+    """Train a learned policy on a data mixture (shared trainer; see docs/training/index.md)."""
     from crossformer_bench.data.format import DatasetError
     from crossformer_bench.training import TrainConfig, train
 
@@ -749,6 +749,63 @@ def export_cmd(
         raise typer.Exit(1) from None
     size = sum(f.stat().st_size for f in path.iterdir()) / 1e6
     console.print(f"Wrote {path}/ ({dtype} weights, {size:.1f} MB)")
+
+
+@app.command("plan")
+def plan_cmd(
+    p0: Annotated[float, typer.Option("--p0", help="The baseline's success rate.")],
+    delta: Annotated[float, typer.Option(help="The change in success rate to detect.")],
+    paired: Annotated[
+        bool, typer.Option(help="Both policies on the same seeds (McNemar's test).")
+    ] = False,
+    discordant: Annotated[
+        float | None,
+        typer.Option(
+            help="Paired: the chance the two policies disagree on a seed (default |delta|, the "
+            "least possible)."
+        ),
+    ] = None,
+    power: Annotated[float, typer.Option(help="The chance of detecting delta.")] = 0.8,
+    alpha: Annotated[float, typer.Option(help="Two-sided significance level.")] = 0.05,
+    method: Annotated[
+        str, typer.Option(help="normal (approximation) or simulation (exact test, fixed seed).")
+    ] = "normal",
+    simulations: Annotated[int, typer.Option(help="Simulated experiments a trial count.")] = 2000,
+) -> None:
+    """Trials a row needed to detect a success-rate change DELTA from P0, and the smallest change
+    the extended protocol's trials detect."""
+    from crossformer_bench.evaluation import planning
+
+    extended = PROTOCOLS["extended"].min_trials
+    try:
+        needed = planning.trials_needed(
+            p0, delta, alpha, power, paired, discordant, method, simulations
+        )
+        smallest = planning.detectable_delta(
+            p0, extended, alpha, power, paired, discordant, method, simulations
+        )
+    except ValueError as e:
+        err_console.print(f"[red]error:[/] {e}", highlight=False)
+        raise typer.Exit(1) from None
+    design = "paired (same seeds)" if paired else "unpaired (independent episodes)"
+    if discordant is not None:
+        design += f", discordant {discordant:g}"
+    elif paired:
+        design += f", discordant {abs(delta):g} (the least possible: |delta|)"
+    console.print(f"design: {design}")
+    achieved = f" (simulated power {needed.achieved_power:.3f})" if needed.achieved_power else ""
+    console.print(f"method: {method}: {needed.test}")
+    who = "both policies on the same seeds" if paired else "for each policy"
+    console.print(
+        f"needed: {needed.trials} trials a row, {who}, to detect {p0:g} -> {p0 + delta:g} with "
+        f"power {power:g} at two-sided alpha {alpha:g}{achieved}"
+    )
+    rise = "none up to a success rate of 1" if smallest is None else f"+{smallest:.3f}"
+    console.print(
+        f"extended protocol ({extended} trials a row): smallest rise over {p0:g} detected with "
+        f"power {power:g}: {rise}"
+        + ("" if discordant is not None or not paired else " (discordant = the rise)")
+    )
 
 
 @app.command("configs")

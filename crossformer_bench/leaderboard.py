@@ -2,7 +2,9 @@
 
 ``validate`` reports every problem of a file as ``FILE:LINE: problem`` in one ``SubmissionError``.
 ``write_submission`` validates what it is about to write and writes it atomically, so a file
-already on disk is never replaced by a broken one.
+already on disk is never replaced by a broken one. Every file that comes in (``validate``,
+``add``, ``read_board``) and every file written goes through ``load``: one screen of the bytes
+(``_screen``), then the schema (``parse``).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import csv
 import datetime
 import io
 import math
+import os
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -113,24 +116,51 @@ def write_submission(
     writer.writeheader()
     writer.writerows(submission_rows(results, config, submission, cpu=cpu))
     text = buf.getvalue()
-    parse(text, str(path), envs)
+    load(text.encode("utf-8"), str(path), envs)
     return atomic_write(path, text)
 
 
 def validate(path: str | Path, envs: Mapping[str, EnvSpec] = ENVS) -> list[dict[str, Any]]:
     """Check a submission file; return its typed rows or raise ``SubmissionError``."""
+    return read_file(path, envs)
+
+
+def read_file(
+    path: str | Path, envs: Mapping[str, EnvSpec] = ENVS, board: bool = False
+) -> list[dict[str, Any]]:
+    """A submission file's rows (``board``: the board's, which may have none) through ``load``;
+    a file over the size limit is refused unread."""
+    path = Path(path)
+    max_bytes = _limits(board)[0]
     try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
+        with path.open("rb") as f:
+            size = os.fstat(f.fileno()).st_size
+            data = f.read(max_bytes + 1) if size <= max_bytes else b""
+    except OSError as e:
         raise SubmissionError(f"{path}: cannot read: {e}") from None
-    return parse(text, str(path), envs)
+    if size > max_bytes:
+        raise SubmissionError(f"{path}: {size} bytes, more than the {max_bytes} allowed")
+    return load(data, str(path), envs, board)
 
 
-def parse(text: str, source: str, envs: Mapping[str, EnvSpec] = ENVS) -> list[dict[str, Any]]:
+def load(
+    data: bytes, source: str, envs: Mapping[str, EnvSpec] = ENVS, board: bool = False
+) -> list[dict[str, Any]]:
+    """The one check of a file's bytes: ``_screen`` (size, encoding, control characters,
+    formula cells) then ``parse`` (the schema); ``board``: the board's limits, rows optional."""
+    return parse(_screen(data, source, *_limits(board)), source, envs, empty_ok=board)
+
+
+def parse(
+    text: str, source: str, envs: Mapping[str, EnvSpec] = ENVS, empty_ok: bool = False
+) -> list[dict[str, Any]]:
     """Parse and check submission CSV ``text``; ``source`` names it in error messages. Each
-    row also carries its ``line`` in the file."""
+    row also carries its ``line`` in the file. ``empty_ok``: no rows (or no text) is no error.
+    Text from outside goes through ``load`` instead, which screens it first."""
     reader = csv.DictReader(io.StringIO(text))
     header = reader.fieldnames
+    if not header and empty_ok and not text.strip():
+        return []
     if not header:
         raise SubmissionError(f"{source}:1: empty file; the header must be: {','.join(COLUMNS)}")
     missing = [c for c in COLUMNS if c not in header and c not in OPTIONAL_COLUMNS]
@@ -179,7 +209,7 @@ def parse(text: str, source: str, envs: Mapping[str, EnvSpec] = ENVS) -> list[di
         rows.append(row)
     if errors:
         raise SubmissionError("\n".join(errors))
-    if not rows:
+    if not rows and not empty_ok:
         raise SubmissionError(f"{source}: no rows")
     return rows
 
@@ -275,15 +305,23 @@ BOARD = Path(__file__).resolve().parents[1] / "leaderboard"
 BOARD_FILE = "board.csv"
 MAX_BYTES = 1_000_000  # a submission file larger than this is refused unread
 MAX_ROWS = 5_000
+# The board holds many submissions: its own limits, so that it keeps reading as it grows.
+BOARD_MAX_BYTES = 50 * MAX_BYTES
+BOARD_MAX_ROWS = 50 * MAX_ROWS
 # A cell a spreadsheet would run as a formula (OWASP CSV injection), unless it is a plain number.
 FORMULA_START = ("=", "+", "-", "@")
 
 
-def _screen(data: bytes, source: str) -> str:
+def _limits(board: bool) -> tuple[int, int]:
+    """The most bytes and rows a submission file (or the board) may hold."""
+    return (BOARD_MAX_BYTES, BOARD_MAX_ROWS) if board else (MAX_BYTES, MAX_ROWS)
+
+
+def _screen(data: bytes, source: str, max_bytes: int = MAX_BYTES, max_rows: int = MAX_ROWS) -> str:
     """The file's text, or ``SubmissionError`` for a file no parser should be handed: too big,
     not UTF-8, control characters, or cells that a spreadsheet would run as formulas."""
-    if len(data) > MAX_BYTES:
-        raise SubmissionError(f"{source}: {len(data)} bytes, more than the {MAX_BYTES} allowed")
+    if len(data) > max_bytes:
+        raise SubmissionError(f"{source}: {len(data)} bytes, more than the {max_bytes} allowed")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -301,16 +339,23 @@ def _screen(data: bytes, source: str) -> str:
         if bad:
             shown = ", ".join(f"U+{ord(c):04X}" for c in bad)
             errors.append(f"{source}:{n}: control character(s) {shown}")
-            continue
-        for cell in next(csv.reader([line]), []):
-            cell = cell.strip()
-            if cell.startswith(FORMULA_START) and not _plain_number(cell):
-                errors.append(
-                    f"{source}:{n}: cell {cell[:40]!r} starts with {cell[0]!r}, as a spreadsheet "
-                    "formula would"
-                )
-    if sum(1 for line in lines[1:] if line.strip()) > MAX_ROWS:
-        errors.append(f"{source}: more than {MAX_ROWS} rows")
+    reader = csv.reader(io.StringIO(text))
+    try:
+        for record in reader:
+            n = reader.line_num
+            for cell in record:
+                if "\n" in cell or "\r" in cell:
+                    errors.append(f"{source}:{n}: a cell holds a line break")
+                cell = cell.strip()
+                if cell.startswith(FORMULA_START) and not _plain_number(cell):
+                    errors.append(
+                        f"{source}:{n}: cell {cell[:40]!r} starts with {cell[0]!r}, as a "
+                        "spreadsheet formula would"
+                    )
+    except csv.Error as e:
+        errors.append(f"{source}:{reader.line_num}: not CSV: {e}")
+    if sum(1 for line in lines[1:] if line.strip()) > max_rows:
+        errors.append(f"{source}: more than {max_rows} rows")
     if errors:
         raise SubmissionError("\n".join(errors))
     return text
@@ -324,14 +369,11 @@ def _plain_number(cell: str) -> bool:
 
 
 def read_board(board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) -> list[dict]:
-    """The board's rows (typed); an empty board has none."""
+    """The board's rows (typed), checked as a submission is (``load``); an empty board has none."""
     path = Path(board) / BOARD_FILE
     if not path.exists():
         return []
-    text = _screen(path.read_bytes(), str(path))
-    if not text.strip() or text.strip() == ",".join(COLUMNS):
-        return []
-    return parse(text, str(path), envs)
+    return read_file(path, envs, board=True)
 
 
 def _entry(row: Mapping) -> tuple[str, str, str, str, str]:
@@ -350,17 +392,14 @@ def add(
     """Validate submission file ``path`` and append its rows to the board; returns the count.
 
     Refused (``SubmissionError`` naming the line) when the file is hostile or malformed (see
-    ``_screen`` and ``parse``), or when a row repeats an entry (``_entry``) already on the board
-    or reuses a submission name. ``replace`` first drops the board's rows of the file's entries
-    instead (a rerun of a reference policy after an env changed).
+    ``load``), or when a row repeats an entry (``_entry``) already on the board or reuses a
+    submission name, or when the board would grow past its limits. ``replace`` first drops the
+    board's rows of the file's entries instead (a rerun of a reference policy after an env
+    changed).
     The board is written through a temp file and a rename, so it is never half written, and left
     byte-identical on any refusal."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise SubmissionError(f"{path}: cannot read: {e}") from None
-    rows = parse(_screen(data, str(path)), str(path), envs)
+    rows = read_file(path, envs)
     existing = read_board(board, envs)
     if replace:
         mine = {_entry(r) for r in rows}
@@ -387,8 +426,6 @@ def add(
         if row["submission"] in names:
             errors.append(f"{path}:{line}: submission name {row['submission']!r} is taken")
         seen.setdefault(key, line)
-    if len(existing) + len(rows) > 50 * MAX_ROWS:
-        errors.append(f"{path}: the board would pass {50 * MAX_ROWS} rows")
     if errors:
         raise SubmissionError("\n".join(errors))
     buf = io.StringIO()
@@ -397,6 +434,10 @@ def add(
     for r in [*existing, *rows]:
         writer.writerow({c: "" if r[c] is None else str(r[c]) for c in COLUMNS})
     target = Path(board) / BOARD_FILE
+    try:  # the board as show will read it: never write one it refuses
+        load(buf.getvalue().encode("utf-8"), str(target), envs, board=True)
+    except SubmissionError as e:
+        raise SubmissionError(f"{path}: the board would not read back: {e}") from None
     Path(board).mkdir(parents=True, exist_ok=True)
     atomic_write(target, buf.getvalue())
     return len(rows)

@@ -125,3 +125,132 @@ def test_a_failed_write_leaves_the_old_file(tmp_path):
         write_submission(path, results, RunConfig("scripted", "paper"), "s")
     assert path.read_text() == "old\n"
     assert list(tmp_path.iterdir()) == [path]
+
+
+# ----- one screen for every way a file comes in: validate, add and show ---------------------
+ROW = dict(
+    submission="sub", policy="scripted", checkpoint="", env_id=SPOON, protocol="paper",
+    metric="success", trials="12", score="0.75", ci_low="", ci_high="", image_size="128",
+    benchmark_version="0.1.0", date="2025-01-31", localizer="", cpu="",
+)  # fmt: skip
+FORMULAS = ('=HYPERLINK("http://evil.example/","x")', "+cmd|' /C calc'!A0", "-2+3", "@SUM(A1)")
+
+
+def _csv(*rows: dict, header=COLUMNS) -> bytes:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerows([header, *([r.get(c, "") for c in header] for r in rows)])
+    return buf.getvalue().encode()
+
+
+def _hostile() -> dict[str, tuple[bytes | int, str]]:
+    """Each hostile file (its bytes, or the size of an over-size one) and the problem named."""
+    cases: dict[str, tuple[bytes | int, str]] = {}
+    for i, col in enumerate(COLUMNS):
+        formula = FORMULAS[i % len(FORMULAS)]
+        cases[f"formula in {col}"] = (
+            _csv(ROW | {col: formula}),
+            f":2: cell {formula!r} starts with {formula[0]!r}",
+        )
+    cases |= {
+        "control character": (_csv(ROW | {"policy": "ev\x1bil"}), ":2: control character(s)"),
+        "line break in a cell": (_csv(ROW | {"policy": "two\nlines"}), "a cell holds a line break"),
+        "not UTF-8": (_csv(ROW).replace(b"scripted", b"caf\xe9"), ":2: not UTF-8"),
+        "over-size": (-1, "bytes, more than the"),
+        "missing column": (_csv(ROW, header=COLUMNS[:-3]), ":1: missing column(s): date"),
+        "unknown column": (_csv(ROW, header=(*COLUMNS, "notes")), ":1: unknown column(s): notes"),
+        "NaN score": (_csv(ROW | {"score": "NaN"}), ":2: score must be finite, got 'NaN'"),
+        "infinite score": (_csv(ROW | {"score": "inf"}), ":2: score must be finite"),
+    }
+    return cases
+
+
+HOSTILE = _hostile()
+
+
+def _put(path: Path, content: bytes | int, limit: int) -> Path:
+    """Write a hostile file; an over-size one is sparse, one byte past ``limit``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(content, int):
+        with path.open("wb") as f:
+            f.truncate(limit + 1)
+    else:
+        path.write_bytes(content)
+    return path
+
+
+@pytest.fixture
+def board(tmp_path):
+    from crossformer_bench.leaderboard import add
+
+    root = tmp_path / "board"
+    good = tmp_path / "good.csv"
+    good.write_bytes(_csv(ROW | {"submission": "kept", "policy": "kept-policy"}))
+    add(good, root)
+    return root
+
+
+def _cli(*args) -> tuple[int, str]:
+    from typer.testing import CliRunner
+
+    from crossformer_bench import cli
+
+    result = CliRunner().invoke(cli.app, [str(a) for a in args])
+    return result.exit_code, " ".join(result.output.split())
+
+
+@pytest.mark.parametrize("case", list(HOSTILE))
+def test_validate_add_and_show_refuse_every_hostile_file_alike(tmp_path, board, case):
+    from crossformer_bench import leaderboard
+    from crossformer_bench.leaderboard import add, read_board
+
+    content, problem = HOSTILE[case]
+    sub = _put(tmp_path / "sub.csv", content, leaderboard.MAX_BYTES)
+    before = (board / leaderboard.BOARD_FILE).read_bytes()
+    for refuse in (lambda: validate(sub), lambda: add(sub, board)):
+        with pytest.raises(SubmissionError, match=re.escape(problem)):
+            refuse()
+    assert (board / leaderboard.BOARD_FILE).read_bytes() == before
+    shown = tmp_path / "hostile-board"
+    _put(shown / leaderboard.BOARD_FILE, content, leaderboard.BOARD_MAX_BYTES)
+    with pytest.raises(SubmissionError, match=re.escape(problem)):
+        read_board(shown)
+
+    for args, said in (
+        (("leaderboard", "validate", sub), "invalid:"),
+        (("leaderboard", "add", sub, "--board", board), "refused:"),
+        (("leaderboard", "show", "--board", shown), "the board is broken:"),
+    ):
+        code, output = _cli(*args)
+        assert code == 1 and said in output and problem in output, (args, output)
+        assert "Traceback" not in output
+    assert (board / leaderboard.BOARD_FILE).read_bytes() == before
+
+
+def test_a_formula_name_is_refused_before_it_is_written(tmp_path):
+    path = tmp_path / "submission.csv"
+    results = summarize(_episodes(SPOON, [1.0] * 12), [ENVS[SPOON]], "paper")
+    with pytest.raises(SubmissionError, match="cell '=HYPERLINK"):
+        write_submission(path, results, RunConfig("scripted", "paper"), '=HYPERLINK("x")')
+    assert not path.exists()
+
+
+def test_an_empty_board_reads_empty_and_add_never_writes_one_show_refuses(
+    tmp_path, board, monkeypatch
+):
+    from crossformer_bench import leaderboard
+    from crossformer_bench.leaderboard import add, read_board
+
+    empty = tmp_path / "empty"
+    for text in (b"", b"\n", _csv()):
+        _put(empty / leaderboard.BOARD_FILE, text, 0)
+        assert read_board(empty) == []
+    monkeypatch.setattr(leaderboard, "BOARD_MAX_ROWS", 1)
+    before = (board / leaderboard.BOARD_FILE).read_bytes()
+    sub = _put(tmp_path / "sub.csv", _csv(ROW), leaderboard.MAX_BYTES)
+    with pytest.raises(SubmissionError, match="the board would not read back: .* more than 1 rows"):
+        add(sub, board)
+    assert (board / leaderboard.BOARD_FILE).read_bytes() == before
