@@ -397,8 +397,15 @@ def evaluate_cmd(
     else:
         from crossformer_bench.evaluation.machine import run_isa
 
+        prints = json.loads((out / "run.json").read_text()).get("fingerprints")
         leaderboard.write_submission(
-            out / "submission.csv", results, config, name or out.name, ENVS, cpu=run_isa(out)
+            out / "submission.csv",
+            results,
+            config,
+            name or out.name,
+            ENVS,
+            cpu=run_isa(out),
+            fingerprints=prints,
         )
     console.print(Markdown(table))
     console.print(
@@ -1126,16 +1133,23 @@ def leaderboard_add_cmd(
             help="Replace the board's rows of the same policy, checkpoint, env and protocol."
         ),
     ] = False,
+    stale: Annotated[
+        bool,
+        typer.Option(
+            help="Keep rows whose protocol fingerprint is not today's (marked stale in show and "
+            "report) instead of refusing them."
+        ),
+    ] = False,
 ) -> None:
     """Validate a submission and add its rows to the board (refused files leave it unchanged)."""
-    n = _add_to_board(file, board, replace)
+    n = _add_to_board(file, board, replace, stale)
     console.print(f"added {n} rows from {file} to {board / leaderboard.BOARD_FILE}")
 
 
-def _add_to_board(file: Path, board: Path, replace: bool) -> int:
+def _add_to_board(file: Path, board: Path, replace: bool, stale: bool = False) -> int:
     """``leaderboard.add``; a refusal is printed and exits 1."""
     try:
-        return leaderboard.add(file, board, ENVS, replace=replace)
+        return leaderboard.add(file, board, ENVS, replace=replace, stale=stale)
     except leaderboard.SubmissionError as e:
         err_console.print(f"[red]refused:[/] {e}", highlight=False, soft_wrap=True)
         raise typer.Exit(1) from None

@@ -44,9 +44,17 @@ COLUMNS = (
     "date",
     "localizer",
     "cpu",
+    "latency",
+    "fingerprint",
 )
 # Columns a file may leave out (older submissions): a missing one reads as empty.
-OPTIONAL_COLUMNS = ("localizer", "cpu")
+OPTIONAL_COLUMNS = ("localizer", "cpu", "latency", "fingerprint")
+# A row's protocol fingerprint (``evaluation.fingerprint``): 12 hex digits, or empty for a row
+# recorded before runs kept one.
+FINGERPRINT = re.compile(r"[0-9a-f]{12}")
+# Inference latency in the loop (``evaluate --latency-ms``): empty for none, milliseconds, or
+# ``measured``.
+LATENCY = re.compile(r"measured|\d+(\.\d+)?")
 # The kinds of CPU that recorded a run (``evaluation.machine.run_isa``: vendor and vector
 # instruction set, ``intel-avx512``, joined by ``+``): MKL and oneDNN pick kernels by them, so a
 # learned policy's episodes can differ between kinds; empty for rows recorded before the board
@@ -55,7 +63,15 @@ CPU_KIND = re.compile(
     r"((intel|amd|other)-(avx512|avx2|other))(\+(intel|amd|other)-(avx512|avx2|other))*"
 )
 # Columns every row of one submission must agree on: a submission is one evaluation run.
-RUN_COLUMNS = ("policy", "checkpoint", "protocol", "image_size", "benchmark_version", "localizer")
+RUN_COLUMNS = (
+    "policy",
+    "checkpoint",
+    "protocol",
+    "image_size",
+    "benchmark_version",
+    "localizer",
+    "latency",
+)
 # Where a navigation row's localisation came from: empty for the ground truth (the default),
 # ``policy`` for the policy's own localizer (``evaluate --localizer policy``).
 LOCALIZERS = ("", "policy")
@@ -74,8 +90,12 @@ def submission_rows(
     submission: str,
     date: str | None = None,
     cpu: str = "",
+    fingerprints: Mapping[str, str] | None = None,
 ) -> list[dict[str, str]]:
-    """The CSV rows (as strings) for the results of one run (``cpu``: its ``CPU_KINDS``)."""
+    """The CSV rows (as strings) for the results of one run (``cpu``: its ``CPU_KINDS``;
+    ``fingerprints``: its ``run.json``'s, by env id, else computed here)."""
+    from crossformer_bench.evaluation.fingerprint import row_fingerprint
+
     date = date or datetime.date.today().isoformat()
     rows = []
     for r in results:
@@ -97,6 +117,11 @@ def submission_rows(
                 "date": date,
                 "localizer": config.localizer or "",
                 "cpu": cpu,
+                "latency": config.latency or "",
+                "fingerprint": (fingerprints or {}).get(r.spec.id)
+                or row_fingerprint(
+                    config.protocol, r.spec.id, config.image_size, config.benchmark_version
+                ),
             }
         )
     return rows
@@ -109,12 +134,15 @@ def write_submission(
     submission: str,
     envs: Mapping[str, EnvSpec] = ENVS,
     cpu: str = "",
+    fingerprints: Mapping[str, str] | None = None,
 ) -> Path:
     """Write the submission CSV for ``results`` after validating it (``envs``: the known envs)."""
     buf = io.StringIO()
     writer = csv.DictWriter(buf, fieldnames=COLUMNS, lineterminator="\n")
     writer.writeheader()
-    writer.writerows(submission_rows(results, config, submission, cpu=cpu))
+    writer.writerows(
+        submission_rows(results, config, submission, cpu=cpu, fingerprints=fingerprints)
+    )
     text = buf.getvalue()
     load(text.encode("utf-8"), str(path), envs)
     return atomic_write(path, text)
@@ -270,6 +298,12 @@ def _check_row(
         return row, problems
     if row["cpu"] and not CPU_KIND.fullmatch(row["cpu"]):
         problems.append(f"cpu must be empty or like intel-avx512 or amd-avx2, got {row['cpu']!r}")
+    if row["fingerprint"] and not FINGERPRINT.fullmatch(row["fingerprint"]):
+        problems.append(f"fingerprint must be empty or 12 hex digits, got {row['fingerprint']!r}")
+    if row["latency"] and not LATENCY.fullmatch(row["latency"]):
+        problems.append(
+            f"latency must be empty, milliseconds or 'measured', got {row['latency']!r}"
+        )
     if row["localizer"] and spec.modality != TOPOLOGICAL_MAP:
         problems.append(f"localizer is for navigation envs only; {spec.id} has none")
 
@@ -376,11 +410,26 @@ def read_board(board: str | Path = BOARD, envs: Mapping[str, EnvSpec] = ENVS) ->
     return read_file(path, envs, board=True)
 
 
-def _entry(row: Mapping) -> tuple[str, str, str, str, str]:
+def _entry(row: Mapping) -> tuple[str, ...]:
     """What the board holds once: a policy (with its checkpoint: two checkpoints of one policy,
     such as a CrossFormer and a single-robot baseline, are two entries) on an env under a
-    protocol, localised by the ground truth or by the policy (ViNT's both ways)."""
-    return (row["policy"], row["checkpoint"], row["env_id"], row["protocol"], row["localizer"])
+    protocol, localised by the ground truth or by the policy (ViNT's both ways), at a latency."""
+    keys = ("policy", "checkpoint", "env_id", "protocol", "localizer", "latency")
+    return tuple(row.get(k) or "" for k in keys)
+
+
+def current_fingerprint(row: Mapping, envs: Mapping[str, EnvSpec] = ENVS) -> str:
+    """Today's fingerprint of a row's (protocol, env, image size, version)."""
+    from crossformer_bench.evaluation.fingerprint import row_fingerprint
+
+    return row_fingerprint(
+        row["protocol"], row["env_id"], row["image_size"], row["benchmark_version"], envs
+    )
+
+
+def is_stale(row: Mapping, envs: Mapping[str, EnvSpec] = ENVS) -> bool:
+    """A row whose episodes are not today's: no fingerprint, or another than today's."""
+    return row.get("fingerprint") != current_fingerprint(row, envs)
 
 
 def add(
@@ -388,6 +437,7 @@ def add(
     board: str | Path = BOARD,
     envs: Mapping[str, EnvSpec] = ENVS,
     replace: bool = False,
+    stale: bool = False,
 ) -> int:
     """Validate submission file ``path`` and append its rows to the board; returns the count.
 
@@ -395,7 +445,9 @@ def add(
     ``load``), or when a row repeats an entry (``_entry``) already on the board or reuses a
     submission name, or when the board would grow past its limits. ``replace`` first drops the
     board's rows of the file's entries instead (a rerun of a reference policy after an env
-    changed).
+    changed). A row whose fingerprint is not today's for its protocol, env and image size (an
+    env's ranges or scene changed since it was recorded, or it has none) is refused unless
+    ``stale`` keeps it, marked stale by ``show`` and ``report``.
     The board is written through a temp file and a rename, so it is never half written, and left
     byte-identical on any refusal."""
     path = Path(path)
@@ -410,10 +462,18 @@ def add(
     for row in rows:
         line = row["line"]
         key = _entry(row)
+        if not stale and is_stale(row, envs):
+            errors.append(
+                f"{path}:{line}: fingerprint {row['fingerprint'] or '(none)'} of {row['env_id']} "
+                f"is not today's {current_fingerprint(row, envs)}: its episodes were recorded on "
+                "another version of the env or protocol (rerun it, or pass --stale to keep it "
+                "marked stale)"
+            )
         if key in taken:
-            policy, checkpoint, env_id, protocol, localizer = key
+            policy, checkpoint, env_id, protocol, localizer, latency = key
             of = f" of checkpoint {checkpoint!r}" if checkpoint else ""
             by = f" with localizer {localizer!r}" if localizer else ""
+            by += f" at {latency} ms latency" if latency else ""
             errors.append(
                 f"{path}:{line}: the board already has policy {policy!r}{of} on {env_id} under "
                 f"protocol {protocol!r}{by} (submission {taken[key]!r})"
@@ -470,6 +530,8 @@ def standings(rows: Sequence[dict], envs: Mapping[str, EnvSpec] = ENVS) -> list[
                 "paper_total": paper_total,
                 "overall": overall_average(results).score,
                 "embodiments": {e: a.score for e, a in embodiment_averages(results).items()},
+                "latency": sub[0].get("latency", ""),
+                "stale": sum(is_stale(r, envs) for r in sub),
             }
         )
     return sorted(out, key=lambda s: (-s["paper_rows"], -s["overall"]))
@@ -489,8 +551,15 @@ def _average_cell(entry: Mapping[str, Any]) -> str:
 
 
 def _policy_cell(entry: Mapping[str, Any]) -> str:
-    """The policy, marked where it navigated by its own localizer rather than the ground truth."""
-    return entry["policy"] + (" (own localizer)" if entry["localizer"] else "")
+    """The policy, marked where it navigated by its own localizer rather than the ground truth,
+    ran with latency in the loop, or has rows whose fingerprint is not today's."""
+    cell = entry["policy"] + (" (own localizer)" if entry["localizer"] else "")
+    if entry.get("latency"):
+        latency = entry["latency"]
+        cell += f" ({latency if latency == 'measured' else latency + ' ms'} latency)"
+    if entry.get("stale"):
+        cell += f" (stale: {entry['stale']} of {entry['tasks']} rows)"
+    return cell
 
 
 def render_board(rows: Sequence[dict], fmt: str = "md", envs: Mapping[str, EnvSpec] = ENVS) -> str:

@@ -9,7 +9,10 @@ from pathlib import Path
 import pytest
 
 from crossformer_bench import leaderboard
+from crossformer_bench.evaluation.fingerprint import row_fingerprint
+from crossformer_bench.evaluation.protocol import PROTOCOLS
 from crossformer_bench.leaderboard import COLUMNS, SubmissionError, add, read_board, render_board
+from crossformer_bench.spec import ENVS
 
 SPOON = "CrossFormer/WidowX-SpoonOnCloth-v0"
 CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
@@ -18,12 +21,17 @@ HEADER = ",".join(COLUMNS)
 
 
 def _row(sub="a", policy="scripted", env=SPOON, score="0.75", trials="12", **kw):
+    """A submission row; its fingerprint today's for its protocol, env and image size."""
     cells = dict(
         submission=sub, policy=policy, checkpoint="", env_id=env, protocol="paper",
         metric="success", trials=trials, score=score, ci_low="", ci_high="", image_size="128",
-        benchmark_version="0.1.0", date="2026-12-16", localizer="", cpu="",
+        benchmark_version="0.1.0", date="2026-12-16", localizer="", cpu="", latency="",
     ) | kw  # fmt: skip
-    return ",".join(cells[c] for c in COLUMNS)
+    if "fingerprint" not in cells and env in ENVS and cells["protocol"] in PROTOCOLS:
+        cells["fingerprint"] = row_fingerprint(
+            cells["protocol"], env, int(cells["image_size"]), cells["benchmark_version"]
+        )
+    return ",".join(cells.get(c, "") for c in COLUMNS)
 
 
 def _file(tmp_path, *rows, name="sub.csv", raw: bytes | None = None) -> Path:
@@ -76,7 +84,8 @@ def test_show_ranks_a_full_submission_above_a_partial_one_with_a_higher_mean():
 
     def row(sub, env, score):
         return dict(submission=sub, policy="p", protocol="paper", env_id=env, trials=10,
-                    score=score)  # fmt: skip
+                    score=score, image_size=128, benchmark_version="0.1.0",
+                    fingerprint=row_fingerprint("paper", env, 128))  # fmt: skip
 
     rows = [row("full", s.id, 0.1) for s in paper_env_specs()]
     rows += [row("part", SPOON, 1.0), row("two", UNCAP, 1.0), row("two", CARROT, 0.5)]
@@ -213,3 +222,37 @@ def test_the_cpu_column_names_a_cpu_kind_or_is_empty(tmp_path):
     assert [r["cpu"] for r in read_board(root)] == ["amd-avx2+intel-avx512"]
     with pytest.raises(SubmissionError, match=r"sub.csv:2: .*cpu must be empty or like"):
         add(_file(tmp_path, _row("b", cpu="pentium")), root)
+
+
+def test_a_row_of_another_fingerprint_is_refused_unless_kept_stale(tmp_path, board, monkeypatch):
+    from crossformer_bench.envs.aloha import uncap
+    from crossformer_bench.evaluation import fingerprint
+
+    recorded = _row("u", env=UNCAP, score="0.1", trials="10")  # today's fingerprint
+    monkeypatch.setattr(uncap, "PEN_HIGH", uncap.PEN_HIGH + 0.01)  # the pen's range widens
+    fingerprint.clear_cache()
+    try:
+        before = _snapshot(board)
+        with pytest.raises(SubmissionError, match=f"fingerprint .* of {UNCAP} is not today's"):
+            add(_file(tmp_path, recorded), board)
+        assert _snapshot(board) == before
+        assert add(_file(tmp_path, recorded), board, stale=True) == 1
+        shown = render_board(read_board(board))
+        assert "| scripted (stale: 1 of 1 rows) |" in shown
+        unprinted = _row("v", policy="other", fingerprint="")
+        with pytest.raises(SubmissionError, match=r"fingerprint \(none\)"):
+            add(_file(tmp_path, unprinted), board)
+        bad = _row("w", policy="other", fingerprint="xyz")
+        with pytest.raises(SubmissionError, match="fingerprint must be empty or 12 hex"):
+            add(_file(tmp_path, bad), board)
+    finally:
+        monkeypatch.undo()
+        fingerprint.clear_cache()
+
+
+def test_latency_runs_are_their_own_entries_and_say_so(tmp_path, board):
+    add(_file(tmp_path, _row("slow", latency="100")), board)  # same policy, env: 100 ms
+    shown = render_board(read_board(board))
+    assert "| scripted (100 ms latency) |" in shown
+    with pytest.raises(SubmissionError, match="latency must be empty, milliseconds"):
+        add(_file(tmp_path, _row("bad", latency="fast")), board)

@@ -64,7 +64,7 @@ def test_a_bad_execute_names_the_head_and_the_range():
 
 def test_export_refuses_a_folder_that_is_no_checkpoint(tmp_path):
     result = _run("export", str(tmp_path), "--out", str(tmp_path / "copy"))
-    assert result.exit_code != 0 and "not a checkpoint folder" in result.output
+    assert result.exit_code != 0 and "not a checkpoint folder" in " ".join(result.output.split())
     assert not (tmp_path / "copy").exists()
 
 
@@ -144,7 +144,9 @@ def test_a_dev_protocol_run_writes_no_submission(monkeypatch, tmp_path):
 def test_leaderboard_validate_command(tmp_path):
     good = tmp_path / "good.csv"
     row = "s,random,,CrossFormer/WidowX-SpoonOnCloth-v0,paper,success,12,0,,,128,0.1.0,2025-01-31,"
-    good.write_text(",".join(leaderboard.COLUMNS[:-1]) + "\n" + row + "\n")
+    optional = ("cpu", "latency", "fingerprint")
+    header = ",".join(c for c in leaderboard.COLUMNS if c not in optional)
+    good.write_text(header + "\n" + row + "\n")
     bad = tmp_path / "bad.csv"
     bad.write_text(good.read_text().replace(",12,", ",11,"))
     assert _run("leaderboard", "validate", str(good)).exit_code == 0

@@ -6,11 +6,14 @@ from pathlib import Path
 import pytest
 
 from crossformer_bench.evaluation import RunConfig, summarize
+from crossformer_bench.evaluation.fingerprint import row_fingerprint
 from crossformer_bench.leaderboard import COLUMNS, SubmissionError, validate, write_submission
 from crossformer_bench.spec import ENVS
 
 SPOON, GO1 = "CrossFormer/WidowX-SpoonOnCloth-v0", "CrossFormer/Go1-Walk-v0"
-HEADER = ",".join(c for c in COLUMNS if c != "cpu")  # an optional column left out
+HEADER = ",".join(
+    c for c in COLUMNS if c not in ("cpu", "latency", "fingerprint")
+)  # optional, left out
 GOOD = f"sub,scripted,,{SPOON},paper,success,12,0.75,,,128,0.1.0,2025-01-31,"
 # Same submission, another env, but a different image size: not one run.
 OTHER_RUN = GOOD.replace(SPOON, "CrossFormer/WidowX-CarrotOnPlate-v0").replace(",128,", ",64,")
@@ -93,7 +96,7 @@ def test_malformed_submissions_are_refused(tmp_path, rows, header, problem):
 
 
 def test_a_file_without_the_optional_localizer_column_reads_as_ground_truth(tmp_path):
-    header = ",".join(c for c in COLUMNS if c not in ("localizer", "cpu"))
+    header = ",".join(c for c in COLUMNS if c not in ("localizer", "cpu", "latency", "fingerprint"))
     rows = validate(_write(tmp_path, GOOD.removesuffix(","), header=header))
     assert rows[0]["localizer"] == ""
     nav = GOOD.replace(SPOON, "CrossFormer/LoCoBot-Cornering-v0").replace(",12,", ",2,")
@@ -131,7 +134,8 @@ def test_a_failed_write_leaves_the_old_file(tmp_path):
 ROW = dict(
     submission="sub", policy="scripted", checkpoint="", env_id=SPOON, protocol="paper",
     metric="success", trials="12", score="0.75", ci_low="", ci_high="", image_size="128",
-    benchmark_version="0.1.0", date="2025-01-31", localizer="", cpu="",
+    benchmark_version="0.1.0", date="2025-01-31", localizer="", cpu="", latency="",
+    fingerprint=row_fingerprint("paper", SPOON, 128),
 )  # fmt: skip
 FORMULAS = ('=HYPERLINK("http://evil.example/","x")', "+cmd|' /C calc'!A0", "-2+3", "@SUM(A1)")
 
@@ -160,7 +164,7 @@ def _hostile() -> dict[str, tuple[bytes | int, str]]:
         "line break in a cell": (_csv(ROW | {"policy": "two\nlines"}), "a cell holds a line break"),
         "not UTF-8": (_csv(ROW).replace(b"scripted", b"caf\xe9"), ":2: not UTF-8"),
         "over-size": (-1, "bytes, more than the"),
-        "missing column": (_csv(ROW, header=COLUMNS[:-3]), ":1: missing column(s): date"),
+        "missing column": (_csv(ROW, header=COLUMNS[:-5]), ":1: missing column(s): date"),
         "unknown column": (_csv(ROW, header=(*COLUMNS, "notes")), ":1: unknown column(s): notes"),
         "NaN score": (_csv(ROW | {"score": "NaN"}), ":2: score must be finite, got 'NaN'"),
         "infinite score": (_csv(ROW | {"score": "inf"}), ":2: score must be finite"),

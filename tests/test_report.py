@@ -165,3 +165,19 @@ def test_cells_marked_where_paired_tests_tell_columns_apart_and_the_transfer_tab
     transfer = text.split("## Transfer, paired")[1]
     assert "| CrossFormer - Single-Robot | WidowX | 20 | +1.00 [+1.00, +1.00] |" in transfer
     assert "| CrossFormer - Best Prior | WidowX | 20 | +0.00 [+0.00, +0.00] | 1 |" in transfer
+
+
+def test_rows_recorded_on_another_version_of_their_env_are_marked_stale(tmp_path):
+    from crossformer_bench.evaluation.fingerprint import row_fingerprint
+
+    run = _run(tmp_path / "a", {SPOON: [1, 0], CARROT: [0, 0]})
+    config = json.loads((run / "run.json").read_text())
+    config["fingerprints"] = {SPOON: row_fingerprint("paper", SPOON, 128), CARROT: "0" * 12}
+    (run / "run.json").write_text(json.dumps(config))
+    report = build_report([("x", [run])])
+    assert report.columns[0].stale == (CARROT,)
+    text = render_markdown(report).splitlines()
+    spoon = next(line for line in text if "Put the spoon" in line)
+    carrot = next(line for line in text if "Put the carrot" in line)
+    assert "†" not in spoon and "(2) †" in carrot
+    assert any(line.startswith("- †: recorded on another version") for line in text)

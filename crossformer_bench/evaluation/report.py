@@ -61,6 +61,7 @@ REFERENCE_COLUMN = "Single-Robot"
 TRANSFER = (("CrossFormer", "Single-Robot"), ("CrossFormer", "Best Prior"))
 ALPHA = 0.05
 HIGHER, LOWER = "▲", "▼"
+STALE = "†"
 
 
 class ReportError(ValueError):
@@ -88,6 +89,8 @@ class Column:
     embodiments: dict[str, Score]
     average: Score | None
     average_without: Score | None  # without spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE
+    # Rows whose run recorded another fingerprint than today's (or none): not today's episodes.
+    stale: tuple[str, ...] = ()
 
 
 def _read_run(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -142,8 +145,10 @@ def load_column(label: str, runs: Sequence[str | Path]) -> tuple[Column, str, st
     owner: dict[str, Path] = {}
     seen: dict[tuple[str, str], list[Path]] = {}
     policies = []
+    stale = []
     for run in map(Path, runs):
         config, eps = _read_run(run)
+        stale += _stale_rows(config, {e["env_id"] for e in eps})
         seen.setdefault((config["protocol"], config["benchmark_version"]), []).append(run)
         policies.append(config["policy"])
         for env_id in dict.fromkeys(e["env_id"] for e in eps):
@@ -185,8 +190,23 @@ def load_column(label: str, runs: Sequence[str | Path]) -> tuple[Column, str, st
         embodiments,
         _average(overall_average(results)),
         _average(overall_average(results, spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE)),
+        tuple(e for e in spec.ENVS if e in stale),
     )
     return column, protocol, version
+
+
+def _stale_rows(config: dict[str, Any], env_ids: set[str]) -> list[str]:
+    """The rows of a run whose recorded fingerprint is not today's (or missing)."""
+    from crossformer_bench.evaluation.fingerprint import row_fingerprint
+
+    prints = config.get("fingerprints") or {}
+    size = config.get("image_size", 128)
+    return [
+        e
+        for e in env_ids
+        if prints.get(e)
+        != row_fingerprint(config["protocol"], e, size, config["benchmark_version"])
+    ]
 
 
 def _average(a) -> Score | None:
@@ -333,7 +353,12 @@ def render_markdown(report: Report) -> str:
     for embodiment in embodiments:
         group = [r for r in report.rows if r.embodiment == embodiment]
         for i, r in enumerate(group):
-            ours = " | ".join(_cell(c.rows.get(r.id)) + _mark(report, c.label, r.id) for c in cols)
+            ours = " | ".join(
+                _cell(c.rows.get(r.id))
+                + _mark(report, c.label, r.id)
+                + (f" {STALE}" if r.id in c.stale else "")
+                for c in cols
+            )
             paper = " | ".join(_paper(getattr(r, f)) for _, f in PAPER_COLUMNS)
             if r.beside_paper:
                 paper = " | ".join("" for _ in PAPER_COLUMNS)
@@ -367,6 +392,11 @@ def render_markdown(report: Report) -> str:
         "averages are 0.68 / 0.51 / 0.73. Simulation scores and real-robot scores are different "
         "measurements: compare the ordering of the columns, not the numbers.",
     ]
+    if any(c.stale for c in cols):
+        notes.append(
+            f"{STALE}: recorded on another version of the row's env or protocol (the run's "
+            "fingerprint of it is not today's, or it kept none): not today's episodes."
+        )
     if report.paired:
         notes.append(
             f"{HIGHER} / {LOWER}: higher / lower than the {REFERENCE_COLUMN} column on the seeds "
