@@ -544,6 +544,14 @@ def train_cmd(
         Path | None,
         typer.Option(help="Start from this checkpoint's weights (same config), new optimizer."),
     ] = None,
+    continue_from: Annotated[
+        Path | None,
+        typer.Option(
+            exists=True,
+            help="Go on from a committed copy of a run's continue/ folder (another machine): "
+            "same arguments, its step, schedule and curve; a new --out.",
+        ),
+    ] = None,
     augment: Annotated[
         str,
         typer.Option(
@@ -603,6 +611,7 @@ def train_cmd(
             device=device,
             max_minutes=max_minutes,
             init_from=None if init_from is None else str(init_from),
+            continue_from=None if continue_from is None else str(continue_from),
             model_overrides=overrides,
             select_trials=select_trials,
             augment=augment,

@@ -104,6 +104,48 @@ def test_resume_continues_and_refuses_another_run(run):
     assert steps == sorted(steps) and "123" not in {r["value"] for r in rows}
 
 
+def test_a_new_machine_continues_from_the_committed_state_without_a_gap(data, tmp_path):
+    import shutil
+    from dataclasses import replace
+    from pathlib import Path
+
+    from crossformer_bench.training.trainer import CONTINUE_DIR
+
+    first = TrainConfig(
+        out=str(tmp_path / "here"), data=str(data), config="tiny", steps=15, batch_size=4,
+        warmup=5, val_every=10, val_batches=2, log_every=5, workers=0,
+    )  # fmt: skip
+    train(first)
+    committed = tmp_path / "committed"  # what the repository keeps of the run: continue/
+    shutil.copytree(Path(first.out) / CONTINUE_DIR, committed)
+    size = sum(p.stat().st_size for p in committed.iterdir())
+    assert size < 2 * (Path(first.out) / "last/model.safetensors").stat().st_size
+    before = list(csv.DictReader((committed / "metrics.csv").open()))
+    shutil.rmtree(first.out)  # the other machine has none of the run folder
+    there = replace(first, out=str(tmp_path / "there"), steps=25, continue_from=str(committed))
+    train(there)
+    rows = list(csv.DictReader((Path(there.out) / "metrics.csv").open()))
+    assert rows[: len(before)] == before  # the curve goes on where it was
+    losses = [int(r["step"]) for r in rows if r["split"] == "train" and r["metric"] == "loss"]
+    assert losses == [5, 10, 15, 20, 25]  # no gap, no repeat
+    lr = {int(r["step"]): float(r["value"]) for r in rows if r["metric"] == "lr"}
+    assert lr[20] == pytest.approx(3e-4 * lr_lambda(5)(20), rel=1e-5)  # went on, not anew
+    assert json.loads((Path(there.out) / "last/state.json").read_text())["step"] == 25
+    record = json.loads((Path(there.out) / "run.json").read_text())
+    assert record["continued_from"] == {"path": str(committed), "step": 15}
+    with pytest.raises(ValueError, match="different run"):
+        train(replace(there, out=str(tmp_path / "other"), lr=1e-3))
+    manifest = json.loads((data / "widowx_sim/manifest.json").read_text())
+    moved = tmp_path / "moved"
+    shutil.copytree(data, moved)
+    manifest["generator"]["args"]["noise"] = 0.5
+    (moved / "widowx_sim/manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match="another recipe"):
+        train(replace(there, out=str(tmp_path / "recipe"), data=str(moved)))
+    with pytest.raises(ValueError, match="--resume continues"):
+        train(replace(there, out=str(tmp_path / "both")), resume=True)
+
+
 def test_batches_depend_on_seed_and_step_only_and_per_head_batches_hold_one_head(data):
     roots = {n: data / n for n in ("widowx_sim", "go1_sim")}
     mix = Mixture("t", {"widowx_sim": 0.5, "go1_sim": 0.5})

@@ -5,6 +5,9 @@ windows and writes a run folder::
 
     run.json            the whole configuration (a resumed run must match it, steps aside)
     last/               the training state: model and optimizer as safetensors, state.json
+    continue/           what another machine needs to go on (``continue_from``): the last
+                        weights in float16 as a checkpoint, the schedule's position, the run's
+                        identity, the data recipe's hash and the curve so far (a few MB)
     best/               the checkpoint of the lowest validation action MSE (what ships), or
                         with ``select_trials`` the best on the dev protocol (``selection``)
     checkpoints/        with ``select_trials``: a checkpoint per validation, the candidates
@@ -15,7 +18,9 @@ windows and writes a run folder::
 AdamW, linear warmup then inverse-square-root decay (or a constant rate), weight decay, gradient
 clipping, random resized crop and colour jitter (or whole-pixel shifts: ``augment``). CUDA when
 present (bfloat16 autocast there), the CPU otherwise, with the same code. ``resume=True``
-continues from ``last/``.
+continues from ``last/``; on a new machine, ``continue_from`` a committed copy of ``continue/``
+goes on at its step: the same batches and schedule position, the curve appended, the AdamW
+moments started afresh (they are twice the weights; the log says so).
 """
 
 from __future__ import annotations
@@ -54,6 +59,11 @@ from crossformer_bench.training.selection import CHECKPOINTS
 
 RUN_FILE = "run.json"
 METRICS_FILE = "metrics.csv"
+CONTINUE_DIR = "continue"
+CONTINUE_FILE = "continue.json"
+# What a continuation may differ in from the run it continues, beside NOT_IDENTITY: how it
+# starts, and where this machine keeps the data (the data recipe's hash is checked instead).
+CONTINUE_FREE = ("continue_from", "data")
 
 
 NOT_IDENTITY = (
@@ -65,6 +75,7 @@ NOT_IDENTITY = (
     "device",
     "out",
     "select_trials",
+    "continue_from",
 )
 
 
@@ -108,6 +119,8 @@ class TrainConfig:
     # the highest success on this many ``dev`` episodes a row (``training.selection``) instead
     # of the lowest validation MSE.
     select_trials: int | None = None
+    # Go on, in a new run folder, from a copy of another machine's ``continue/`` (same run).
+    continue_from: str | None = None
 
     def __post_init__(self):
         if self.layout not in LAYOUTS:
@@ -369,6 +382,48 @@ def _stop_on_sigterm() -> threading.Event:
     return stop
 
 
+def data_recipe(roots: dict[str, Path]) -> str:
+    """A hash of what made each dataset (its generator's version and arguments, env kwargs):
+    two machines that ran the same ``generate`` commands get the same one."""
+    import hashlib
+
+    recipe = {}
+    for name, root in sorted(roots.items()):
+        m = read_manifest(root)
+        recipe[name] = {"generator": m.get("generator"), "env_kwargs": m.get("env_kwargs")}
+    text = json.dumps(recipe, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def read_continuation(path: str | Path, cfg: TrainConfig, roots: dict[str, Path]) -> dict:
+    """A committed ``continue/`` folder's record, checked against this run: the same identity
+    (the run's configuration but its length and folder), the same data recipe, the checkpoint
+    of the step it names."""
+    path = Path(path)
+    try:
+        record = json.loads((path / CONTINUE_FILE).read_text())
+    except FileNotFoundError:
+        raise FileNotFoundError(
+            f"{path}: no {CONTINUE_FILE}; --continue-from takes a copy of a run's {CONTINUE_DIR}/"
+        ) from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path / CONTINUE_FILE}: not JSON ({e})") from None
+    wanted = {k: v for k, v in cfg.identity().items() if k not in CONTINUE_FREE}
+    diff = config_diff(record.get("identity", {}), wanted)
+    if diff:
+        raise ValueError(f"{path}: --continue-from a different run ({'; '.join(diff)})")
+    recipe = data_recipe(roots)
+    if record.get("data_recipe") != recipe:
+        raise ValueError(
+            f"{path}: its data was made by another recipe ({record.get('data_recipe')} there, "
+            f"{recipe} here): regenerate the data with the run's generate commands"
+        )
+    meta = json.loads((path / "config.json").read_text())
+    if meta.get("step") != record["state"]["step"]:
+        raise ValueError(f"{path}: checkpoint of step {meta.get('step')}, record of another")
+    return record
+
+
 def init_weights(model, path: str, policy: str, model_config: dict) -> dict[str, Any]:
     """Load checkpoint ``path``'s weights into ``model``, whose config must be the checkpoint's;
     returns what ``run.json`` records of it (path, step, validation MSE, weights' sha256)."""
@@ -389,6 +444,8 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     learned = get_learned(cfg.policy)
     out = Path(cfg.out)
     run_file = out / RUN_FILE
+    if resume and cfg.continue_from:
+        raise ValueError("--resume continues this machine's run; --continue-from another's")
     if resume:
         if not (out / "last").exists():
             raise FileNotFoundError(f"{out}: nothing to resume (no last/ checkpoint)")
@@ -449,11 +506,27 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(cfg.warmup, cfg.schedule))
     state = {"step": 0, "best_val_mse": None, "best_step": None, "wall_s": 0.0}
     init = None  # where the weights started: run.json's record, kept in every checkpoint
+    continued = None
     if resume:
         state = _load_state(out / "last", model, optimizer, scheduler)
         init = run_meta.get("init_from")
     else:
-        if cfg.init_from:
+        if cfg.continue_from:
+            record = read_continuation(cfg.continue_from, cfg, roots)
+            load_weights(model, load_checkpoint(cfg.continue_from, cfg.policy))
+            scheduler.load_state_dict(record["scheduler"])
+            state = dict(record["state"])
+            init = record.get("init_from")
+            continued = {"path": cfg.continue_from, "step": state["step"]}
+            curve = Path(cfg.continue_from) / METRICS_FILE
+            if curve.exists():
+                atomic_write(out / METRICS_FILE, curve.read_text())
+            print(
+                f"continuing the run of {cfg.continue_from} at step {state['step']} on this "
+                "machine: its weights (float16), schedule position and curve; AdamW moments "
+                f"start afresh; data recipe {record['data_recipe']} matches"
+            )
+        elif cfg.init_from:
             init = init_weights(model, cfg.init_from, cfg.policy, model_cfg.to_dict())
         atomic_write(
             run_file,
@@ -465,6 +538,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
                     "datasets": {n: str(r) for n, r in roots.items()},
                     "mixture": dict(mixture.weights),
                     "init_from": init,
+                    "continued_from": continued,
                     "device": str(device),
                 },
                 indent=2,
@@ -511,9 +585,39 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             extra={**meta_extra, "step": step, "val_mse": val_mse, "train_wall_s": round(wall, 1)},
         )
 
+    recipe = data_recipe(roots)
+
     def save_last(step):
         state.update(step=step, wall_s=wall0 + time.perf_counter() - t0)
         _save_state(out / "last", model, optimizer, scheduler, state)
+        save_continuation(step)
+
+    def save_continuation(step):
+        """``continue/``: what another machine needs to go on from here (see the docstring)."""
+        half = {
+            k: v.detach().cpu().half() if v.is_floating_point() else v.detach().cpu()
+            for k, v in model.state_dict().items()
+        }
+        path = out / CONTINUE_DIR
+        save_checkpoint(
+            path,
+            policy=cfg.policy,
+            model_config=model_cfg.to_dict(),
+            state_dict=half,
+            stats=stats,
+            language=language,
+            extra={**meta_extra, "step": step, "weights_dtype": "float16"},
+        )
+        if log.path.exists():
+            atomic_write(path / METRICS_FILE, log.path.read_text())
+        record = {
+            "identity": {k: v for k, v in cfg.identity().items() if k not in CONTINUE_FREE},
+            "state": dict(state),
+            "scheduler": scheduler.state_dict(),
+            "data_recipe": recipe,
+            "init_from": init,
+        }
+        atomic_write(path / CONTINUE_FILE, json.dumps(record, indent=1) + "\n")
 
     stopping = _stop_on_sigterm()
     bar = tqdm(
