@@ -7,7 +7,7 @@ SUITE ?= paper
 POLICY ?= scripted
 WORKERS ?= 2
 
-.PHONY: setup demo test lint docs tables clean
+.PHONY: setup demo test lint docs tables report clean
 
 setup: $(STAMP)
 
@@ -30,6 +30,17 @@ lint: $(STAMP)
 # pytest exits 5 when it collects no test; that is not a failure of the suite.
 test: lint
 	$(VENV)/bin/python -m pytest -q || [ $$? -eq 5 ]
+
+# The paper's comparison from the board's evaluation runs (leaderboard/report/), a column each.
+RUNS := leaderboard/runs
+report: $(STAMP)
+	$(VENV)/bin/crossformer-bench report "CrossFormer=$(RUNS)/crossformer-cpu-extended" \
+		"Single-Robot=$(RUNS)/single-robot-nav-extended,$(RUNS)/single-robot-go1-extended,$(RUNS)/single-robot-aloha-extended,$(RUNS)/single-robot-widowx-extended,$(RUNS)/single-robot-franka-extended" \
+		"Best Prior=$(RUNS)/vint-cpu-extended,$(RUNS)/act-cpu-extended,$(RUNS)/octo-small-widowx-extended,$(RUNS)/octo-small-franka-extended" \
+		"ViNT, own localizer=$(RUNS)/vint-cpu-localizer-extended" \
+		"Yang et al.=$(RUNS)/aligned-cpu-extended" \
+		"Conv BC=$(RUNS)/convbc-aloha-extended,$(RUNS)/convbc-widowx-extended" \
+		--out leaderboard/report
 
 # The generated tables (README.md, docs/) from the spec and the board, then the docs site into
 # site/; a broken link fails (tests/test_docs.py builds it too).
