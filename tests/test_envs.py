@@ -124,6 +124,24 @@ def test_expert_solves_a_few_seeds(env):
         assert info["partial_success"] is True  # a plain bool: episode records are JSON
 
 
+def test_the_flip_pot_expert_lets_go_and_goes_on_where_its_arc_stalls():
+    """Seeds 2,000,000 and 5,000,002: the pot turns in the pinch and the next arc pose is one it
+    blocks; the expert used to wait there until the time limit."""
+    env = gym.make("CrossFormer/Franka-FlipPot-v0", image_size=16)
+    for seed in (2_000_000, 5_000_002):
+        obs, info = env.reset(seed=seed)
+        expert = env.unwrapped.make_expert(noise=0.0)
+        expert.reset(seed=seed)
+        phases = set()
+        for _ in range(300):
+            obs, _, terminated, truncated, info = env.step(expert.act(obs))
+            phases.add(expert.phase)
+            if terminated or truncated:
+                break
+        assert info["is_success"] and "release" in phases, (seed, phases)
+    env.close()
+
+
 # The most a random policy may score on each metric in these tests (a success task: never).
 RANDOM_CEILING = {spec.SUCCESS: 0.0, spec.SUBGOAL_FRACTION: 0.1, spec.NORMALIZED_REWARD: 0.5}
 

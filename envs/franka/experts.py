@@ -29,18 +29,28 @@ class FlipPotExpert(WaypointExpert):
     swing the pot up about the bottom edge of its base, the gripper turning with it, and let go.
 
     The arc keeps the grasp point's distance to the pivot, so the pot rotates instead of sliding;
-    at the end the gripper points straight down and lifts off the rim.
+    at the end the gripper points straight down and lifts off the rim. Where the arc stalls (the
+    pot slid or turned in the pinch, and the next arc pose is one the pot blocks), the expert
+    lets go, backs off above the pot, waits for it to settle and starts again from the pose it
+    has then: upright, it is done; lying, a new grasp.
     """
 
-    PHASES = ("orient", "pregrasp", "enter", "close", "flip", "open", "retreat", "hold")
+    PHASES = (
+        "orient", "pregrasp", "enter", "close", "flip", "release", "settle", "clear", "open",
+        "retreat", "hold",
+    )  # fmt: skip
     RIM_GAP = 0.012  # grasp point this far inside the rim, along the pot's axis
     ARC_STEP = 0.07  # rad of pot rotation per control step
+    STALL_STEPS = 15  # control steps without arc progress before the expert lets go
+    SETTLE_STEPS = 15
+    UPRIGHT_UP = 0.97  # the pot's axis this close to vertical: flipped (the env's test is 15 deg)
 
     def reset(self, seed: int | None = None) -> None:
         super().reset(seed)
         self.theta = 0.0
         self.plan = None
         self.half_turn: bool | None = None
+        self.stalled = 0
 
     def _plan(self):
         from crossformer_bench.envs.franka.flip_pot import LYING_Z, POT_APOTHEM, POT_HALF_HEIGHT
@@ -101,6 +111,23 @@ class FlipPotExpert(WaypointExpert):
             worst = max(worst, float(err))
         return worst
 
+    def _retry(self, p) -> np.ndarray:
+        """Let go and back off upward (``release``), wait for the pot to come to rest
+        (``settle``), then go on from its pose: upright, stay clear of it (``clear``); else a new
+        grasp from ``orient``."""
+        env = self.env
+        self.counter += 1
+        if self.phase == "release":
+            if self.counter >= 5 and env.pose_reached(self.backoff, p["rot"], 0.02, 0.2):
+                self.phase, self.counter = "settle", 0
+            return self.move(self.backoff, p["rot"], 1.0, speed=0.6, noisy=False)
+        if self.phase == "settle" and self.counter >= self.SETTLE_STEPS and env.at_rest("pot"):
+            if float(env.pot_axis()[2]) > self.UPRIGHT_UP:
+                self.phase = "clear"
+            else:
+                self.phase, self.theta, self.stalled, self.half_turn = "orient", 0.0, 0, None
+        return self.move(self.backoff, p["rot"], 1.0, noisy=False)
+
     def _arc_pose(self, theta: float, plan=None):
         p = self.plan if plan is None else plan
         turn = Rotation.from_rotvec(-theta * p["v"])
@@ -139,7 +166,15 @@ class FlipPotExpert(WaypointExpert):
             elif env.pose_reached(pos, rot, 0.01, 0.08):
                 self.theta = min(np.pi / 2, self.theta + self.ARC_STEP)
                 pos, rot = self._arc_pose(self.theta)
+                self.stalled = 0
+            else:
+                self.stalled += 1
+                if self.stalled >= self.STALL_STEPS:
+                    self.phase, self.counter = "release", 0
+                    self.backoff = env.robot.tcp_pos(env.data) + np.array([0.0, 0.0, 0.12])
             return self.move(pos, rot, 0.0)
+        if self.phase in ("release", "settle", "clear"):
+            return self._retry(p)
         pos, rot = self._arc_pose(np.pi / 2)
         if self.phase == "open":
             self.counter += 1
