@@ -234,8 +234,30 @@ def test_a_head_window_reads_only_the_last_frames_and_old_configs_keep_the_whole
     assert CrossFormerConfig.from_dict(legacy).head_window == {}
     with pytest.raises(ValueError, match="head_window"):
         get_config("tiny", head_window={"single_arm": 3})  # past the window of 2
-    assert get_config("cpu").window_of("single_arm") == 2
+    assert get_config("cpu").window_of("single_arm") == 1
     assert get_config("cpu_paper_window").window_of("single_arm") == 5
+
+
+def test_stacked_frames_give_one_timestep_the_frames_before_it():
+    torch.manual_seed(0)
+    cfg = get_config("tiny", window=3, head_window={"single_arm": 1}, stack={"workspace": 2})
+    net = CrossFormerModel(cfg).eval()
+    assert net.image_encoders["workspace"].stem[0].in_channels == 9  # 2 frames and the goal
+    batch = example_batch(cfg, "WidowX", batch_size=2)
+    out = net.predict(batch)["single_arm"]
+    assert out.shape[1] == 1
+
+    def changed(t):
+        frames = batch["observation"]["image_primary"].clone()
+        frames[:, t] = 0
+        obs = {**batch["observation"], "image_primary": frames}
+        return not torch.equal(net.predict({**batch, "observation": obs})["single_arm"], out)
+
+    assert changed(-1) and changed(-2) and not changed(-3)
+    legacy = {k: v for k, v in cfg.to_dict().items() if k != "stack"}
+    assert CrossFormerConfig.from_dict(legacy).stack == {}
+    with pytest.raises(ValueError, match="stack"):
+        get_config("tiny", stack={"eyes": 2})
 
 
 def test_tiny_model_overfits_a_tiny_dataset():

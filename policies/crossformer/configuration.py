@@ -156,7 +156,10 @@ class CrossFormerConfig:
     timestep, as the paper; the CPU config keeps ALOHA's 100 readouts at the last step, which
     halves its context). ``head_window`` gives a head's batches only the last k timesteps of
     the ``window`` (default: all of it): the paper's 5 frames are what navigation needs, and the
-    arms pay for them in encoder passes and context. ``execution`` maps each head to
+    arms pay for them in encoder passes and context. ``stack`` gives an image encoder
+    (``VIEWS``' encoder names) the last k frames of each timestep stacked on its channels, so a
+    head with a window of 1 still sees motion at one encoder pass a sample (the conv BC's
+    history); its timesteps stay the paper's token groups. ``execution`` maps each head to
     ``ChunkExecutor`` arguments.
     """
 
@@ -173,6 +176,7 @@ class CrossFormerConfig:
     heads: tuple[str, ...] = tuple(spec.HEADS)
     readout_steps: dict[str, int] = field(default_factory=dict)
     head_window: dict[str, int] = field(default_factory=dict)
+    stack: dict[str, int] = field(default_factory=dict)
     execution: dict[str, dict[str, Any]] = field(
         default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
     )
@@ -196,6 +200,10 @@ class CrossFormerConfig:
         unknown = [h for h in self.heads if h not in spec.HEADS]
         if unknown or not self.heads:
             bad("heads", self.heads, f"must be a non-empty subset of {tuple(spec.HEADS)}")
+        encoders = {v.encoder for v in VIEWS.values()}
+        for e, k in self.stack.items():
+            if e not in encoders or not isinstance(k, int) or not 1 <= k <= self.window:
+                bad("stack", self.stack, f"{e!r}: an encoder of {sorted(encoders)}, 1..window")
         # Entries of heads the model lacks are allowed (a named config narrowed by ``heads``).
         for h, k in self.head_window.items():
             if h not in spec.HEADS or not isinstance(k, int) or not 1 <= k <= self.window:
@@ -206,7 +214,11 @@ class CrossFormerConfig:
         check_execution("CrossFormerConfig", self.heads, self.execution)
 
     # Fields added after checkpoints were shipped, and the value those checkpoints were built with.
-    ADDED: ClassVar[dict[str, Any]] = {"head_window": {}}
+    ADDED: ClassVar[dict[str, Any]] = {"head_window": {}, "stack": {}}
+
+    def stack_of(self, encoder: str) -> int:
+        """How many frames ``encoder`` reads stacked at each timestep."""
+        return self.stack.get(encoder, 1)
 
     def window_of(self, head: str) -> int:
         """How many (final) timesteps of the window ``head``'s batches see."""
@@ -258,20 +270,24 @@ def _paper() -> CrossFormerConfig:
 
 def _cpu() -> CrossFormerConfig:
     """Sized for this project's 2-core CPU (docs/LEARNERS.md): 64 px, 16 projected tokens an
-    image; the paper's 5-frame window for navigation and the quadruped, the arms' last 2 frames
-    and ALOHA's last one (as ACT), its readouts at that step (``bench/train_speed.py``)."""
+    image; the paper's 5-frame window for navigation and the quadruped; the arms and ALOHA one
+    timestep whose workspace view holds its last 2 frames stacked (one encoder pass a sample,
+    as the conv BC; ALOHA's wrists the last frame, as ACT), its readouts at that step
+    (``bench/train_speed.py``)."""
     return CrossFormerConfig(
         name="cpu",
         readout_steps={"bimanual": 1},
-        head_window={"single_arm": 2, "bimanual": 1},
+        head_window={"single_arm": 1, "bimanual": 1},
+        stack={"workspace": 2},
         encoder=EncoderConfig(tokens="projected"),
     )
 
 
 def _cpu_paper_window() -> CrossFormerConfig:
-    """The ``cpu`` config with the paper's 5-frame window on every head (the shipped
-    checkpoints' config until the per-head windows): the ablation's baseline."""
-    return replace(_cpu(), name="cpu_paper_window", head_window={})
+    """The ``cpu`` config with the paper's 5-frame window on every head, a frame an encoder
+    pass (the shipped checkpoints' config until the per-head windows): the ablation's
+    baseline."""
+    return replace(_cpu(), name="cpu_paper_window", head_window={}, stack={})
 
 
 def _tiny() -> CrossFormerConfig:

@@ -76,8 +76,9 @@ class CrossFormerModel(nn.Module):
         encoders = {}
         for view in (VIEWS[k] for k in self.views):
             if view.encoder not in encoders:
+                channels = 3 * c.stack_of(view.encoder) + (3 if view.goal else 0)
                 encoders[view.encoder] = ImageTokenizer(
-                    c.encoder, 6 if view.goal else 3, d, LANGUAGE_DIM if view.film else None, n_img
+                    c.encoder, channels, d, LANGUAGE_DIM if view.film else None, n_img
                 )
         self.image_encoders = nn.ModuleDict(encoders)
         self.proprio_tokenizers = nn.ModuleDict(
@@ -157,7 +158,8 @@ class CrossFormerModel(nn.Module):
                 if view.goal:
                     present = task["pad_mask_dict"][key].float()[:, None, None, None]
                     goal = image_floats(task[key]) * present
-                    images = torch.cat([images, goal[:, None].expand_as(images)], dim=2)
+                    goal = goal[:, None].expand(b, w, *goal.shape[1:])
+                    images = torch.cat([images, goal], dim=2)
                 cond = lang.repeat_interleave(w, dim=0) if view.film else None
                 tokens = self.image_encoders[view.encoder](images.flatten(0, 1), cond)
                 tokens = tokens.view(b, w, *tokens.shape[1:]) + position[view.group]
@@ -193,6 +195,9 @@ class CrossFormerModel(nn.Module):
         timesteps of the window."""
         keys, present = self.active(batch, all_groups)
         heads = present if heads is None else heads
+        batch = stack_frames(
+            batch, {k: self.config.stack_of(VIEWS[k].encoder) for k in keys if k in VIEWS}
+        )
         batch = last_steps(batch, max(self.config.window_of(h) for h in heads))
         out = self.transformer(*self.tokenize(batch, keys, heads))
         return {h: self.action_heads[h](out[readout_group(h)]) for h in heads}
@@ -201,6 +206,23 @@ class CrossFormerModel(nn.Module):
         """The masked L1 loss (``policies.losses``), each head's weighted by its share of the
         batch, and metrics."""
         return masked_l1(self.predict(batch, all_groups=all_groups), batch)
+
+
+def stack_frames(batch: dict, stacks: dict[str, int]) -> dict:
+    """``batch`` with each view of ``stacks`` holding, at every timestep, that frame and the
+    ``k - 1`` before it on the channels, oldest first (before the window's start, its first
+    frame again, as the windows pad it); the same batch where no view stacks."""
+    stacks = {key: k for key, k in stacks.items() if k > 1}
+    if not stacks:
+        return batch
+    obs = dict(batch["observation"])
+    for key, k in stacks.items():
+        frames = obs[key]  # (B, W, H, W, 3)
+        w = frames.shape[1]
+        steps = torch.arange(w, device=frames.device)
+        past = [frames[:, (steps - j).clamp(min=0)] for j in reversed(range(k))]
+        obs[key] = torch.cat(past, dim=-1)
+    return {**batch, "observation": obs}
 
 
 def last_steps(batch: dict, k: int) -> dict:
