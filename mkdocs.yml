@@ -18,6 +18,7 @@ theme:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Packaging and installing: PACKAGING.md
   - Environments:
       - environments/index.md
       - WidowX: environments/widowx.md

@@ -88,6 +88,54 @@ def list_envs() -> None:
     console.print(policies)
 
 
+@app.command("checkpoints")
+def checkpoints_cmd(
+    board: Annotated[
+        Path | None, typer.Option(help="The board folder; default the project's leaderboard/.")
+    ] = None,
+) -> None:
+    """List the shipped checkpoints: `--checkpoint NAME` loads one, wherever the package is
+    installed; a learned policy's default is marked."""
+    from crossformer_bench import checkpoints as shipped
+    from crossformer_bench.leaderboard import BOARD, BOARD_FILE, SubmissionError
+
+    board_file = (board or BOARD) / BOARD_FILE
+    try:
+        scores = shipped.board_scores(board)
+    except SubmissionError as e:
+        scores, note = None, f"No board scores: {board_file} does not read ({e})."
+    else:
+        note = f"Board scores (overall average of the rows) from {board_file}."
+        if scores is None:
+            note = f"No board scores: no {board_file}" + (
+                "" if board else " (a wheel install has no leaderboard/: --board DIR reads one)"
+            )
+    table = Table(title="shipped checkpoints (--checkpoint NAME)")
+    for col in ("name", "policy", "config", "parameters", "data", "training", "board"):
+        table.add_column(col, no_wrap=col != "board")
+    for c in shipped.shipped_checkpoints().values():
+        try:
+            default = shipped.default_checkpoint(c.policy)
+        except shipped.CheckpointNotFound:
+            default = None
+        data = c.meta.get("mixture", "")
+        if len(c.datasets) > 1:
+            data += f" ({len(c.datasets)} datasets)"
+        minutes = round(c.meta.get("train_wall_s", 0) / 60)
+        table.add_row(
+            c.name,
+            c.policy + (" (default)" if default and default.name == c.name else ""),
+            c.config,
+            f"{c.parameters() / 1e6:.2f}M",
+            data,
+            (f"{minutes // 60} h {minutes % 60} min" if minutes >= 60 else f"{minutes} min")
+            + f", {c.meta.get('step', '?')} steps",
+            "\n".join((scores or {}).get(c.name, [])) or ("none" if scores is not None else "-"),
+        )
+    console.print(table)
+    console.print(note)
+
+
 # The evaluate and generate commands' worker backend (crossformer_bench/parallel.py).
 BackendOption = Annotated[
     str,
@@ -103,6 +151,12 @@ RayAddressOption = Annotated[
         "a local Ray started for the run."
     ),
 ]
+
+
+CHECKPOINT_HELP = (
+    "Checkpoint the policy loads: a folder, or a shipped checkpoint's name (an existing path "
+    "wins; see `crossformer-bench checkpoints`). Default: the policy's shipped one, if any."
+)
 
 
 def _valid(names) -> str:
@@ -199,9 +253,7 @@ def evaluate_cmd(
         int | None,
         typer.Option(min=1, help="Trials per env, overriding the protocol's count."),
     ] = None,
-    checkpoint: Annotated[
-        Path | None, typer.Option(exists=True, help="Checkpoint the policy loads.")
-    ] = None,
+    checkpoint: Annotated[str | None, typer.Option(help=CHECKPOINT_HELP)] = None,
     out: Annotated[
         Path | None,
         typer.Option(help="Output folder; default results/<policy>-<protocol>. Reruns resume."),
@@ -285,11 +337,7 @@ def evaluate_cmd(
         raise typer.BadParameter(
             f"policy {policy!r} takes no checkpoint", param_hint="--checkpoint"
         )
-    if checkpoint is None and takes is not None and takes.default is inspect.Parameter.empty:
-        raise typer.BadParameter(
-            f"policy {policy!r} needs a --checkpoint (a folder from `crossformer-bench train`)",
-            param_hint="--checkpoint",
-        )
+    checkpoint = _checkpoint(policy, factory, checkpoint)
     server_metadata = _server_metadata(policy, factory, url)
     served_at = (server_metadata or {}).get("image_size")
     if served_at is not None:  # a served checkpoint's training size: the envs must match it
@@ -439,6 +487,28 @@ def _parameters(factory) -> dict[str, inspect.Parameter]:
         return {}
 
 
+def _checkpoint(policy: str, factory, value: str | None) -> Path | None:
+    """--checkpoint as a folder: an existing path, else a shipped name; none given, a policy
+    that needs one gets its shipped default (``crossformer_bench.checkpoints``)."""
+    from crossformer_bench.checkpoints import CheckpointNotFound, resolve_checkpoint
+
+    takes = _parameters(factory).get("checkpoint")
+    needed = takes is not None and takes.default is inspect.Parameter.empty
+    try:
+        path = resolve_checkpoint(value, policy if needed else None)
+    except CheckpointNotFound as e:
+        raise typer.BadParameter(str(e), param_hint="--checkpoint") from None
+    if value is None and path is not None:
+        err_console.print(f"--checkpoint {path.name}: {policy}'s shipped checkpoint")
+    if path is None and needed:
+        raise typer.BadParameter(
+            f"policy {policy!r} needs a --checkpoint (a folder from `crossformer-bench train`, "
+            "or a shipped one's name: `crossformer-bench checkpoints`); it ships none",
+            param_hint="--checkpoint",
+        )
+    return path
+
+
 def _image_size(factory, checkpoint: Path | None, asked: int | None) -> int:
     """The evaluation's image size: a checkpoint's training size (a policy trained at one size
     never silently sees another), else ``asked`` or 128."""
@@ -501,7 +571,14 @@ def train_expert_cmd(
 
 @app.command("train")
 def train_cmd(
-    data: Annotated[Path, typer.Option(exists=True, help="A mixture folder (from `generate`).")],
+    data: Annotated[
+        Path,
+        typer.Option(
+            exists=True,
+            help="A mixture folder (from `generate`); LeRobot v3 datasets there (or the folder "
+            "itself one) join it, converted once (docs/FORMATS.md).",
+        ),
+    ],
     out: Annotated[Path, typer.Option(help="Run folder (checkpoints, logs, learning curve).")],
     policy: Annotated[
         str,
@@ -977,6 +1054,67 @@ def generate_cmd(
     console.print(summary)
 
 
+@app.command("export-data")
+def export_data_cmd(
+    data: Annotated[
+        Path, typer.Argument(help="A dataset folder or a mixture folder (generate's).")
+    ],
+    out: Annotated[
+        Path,
+        typer.Option(
+            help="The new folder (missing or empty; a mixture: one "
+            "subfolder per dataset and mixture.json)."
+        ),
+    ],
+    format_: Annotated[
+        str,
+        typer.Option(
+            "--format", help="lerobot (LeRobot dataset v3) or rlds (TFDS folders; the rlds extra)."
+        ),
+    ] = "lerobot",
+    mixture: Annotated[
+        str, typer.Option(help="A mixture folder: export this mixture's datasets and weights.")
+    ] = "crossformer_paper",
+    images: Annotated[
+        str, typer.Option(help="lerobot: video (an MP4 per camera) or parquet (PNG frames).")
+    ] = "video",
+    codec: Annotated[
+        str, typer.Option(help="libsvtav1 (AV1, LeRobot's default) or libx264 (H.264).")
+    ] = "libsvtav1",
+    crf: Annotated[int, typer.Option(min=0, max=63, help="Video quality: lower is better.")] = 30,
+    encoder_threads: Annotated[
+        int | None, typer.Option(min=1, help="Threads per video encoder (default: the codec's).")
+    ] = None,
+) -> None:
+    """Export datasets to LeRobot v3 or RLDS, for other training stacks (docs/FORMATS.md)."""
+    from crossformer_bench.data.format import DatasetError
+    from crossformer_bench.data.lerobot import ExportConfig, export_data
+
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn())
+    try:
+        config = ExportConfig(images=images, codec=codec, crf=crf, encoder_threads=encoder_threads)
+        with Progress(*columns, TimeRemainingColumn(), console=err_console) as bar:
+            tasks: dict[str, Any] = {}
+
+            def progress(name: str, done: int, total: int) -> None:
+                if name not in tasks:
+                    tasks[name] = bar.add_task(name, total=total)
+                bar.update(tasks[name], completed=done, total=total)
+
+            written = export_data(data, out, format_, mixture, config, progress)
+    except (ValueError, OSError, ImportError, DatasetError) as e:
+        err_console.print(f"[red]error:[/] {e}")
+        raise typer.Exit(1) from None
+    table = Table(title=f"exported ({format_})")
+    for col in ("dataset", "episodes", "frames", "folder"):
+        table.add_column(col, no_wrap=True)
+    for name, summary in written.items():
+        table.add_row(
+            name, str(summary["episodes"]), str(summary["frames"]), str(summary["folder"])
+        )
+    console.print(table)
+
+
 data_app = typer.Typer(help="Inspect generated datasets.", no_args_is_help=True)
 app.add_typer(data_app, name="data")
 
@@ -1167,9 +1305,7 @@ def _add_to_board(file: Path, board: Path, replace: bool, stale: bool = False) -
 @app.command("serve")
 def serve_cmd(
     policy: Annotated[str, typer.Option(help=f"The policy to serve: {', '.join(POLICIES)}, ...")],
-    checkpoint: Annotated[
-        Path | None, typer.Option(exists=True, help="Checkpoint the policy loads.")
-    ] = None,
+    checkpoint: Annotated[str | None, typer.Option(help=CHECKPOINT_HELP)] = None,
     port: Annotated[int, typer.Option(min=0, max=65535, help="TCP port (0: any free one).")] = 8000,
     host: Annotated[
         str, typer.Option(help="Interface to bind; 0.0.0.0 serves other machines too.")
@@ -1185,6 +1321,7 @@ def serve_cmd(
         raise typer.BadParameter(str(e), param_hint="--policy") from None
     if "url" in _parameters(factory):
         raise typer.BadParameter("a remote policy cannot be served again", param_hint="--policy")
+    checkpoint = _checkpoint(policy, factory, checkpoint)
     kwargs = {"checkpoint": str(checkpoint.resolve())} if checkpoint else {}
     size = _image_size(factory, checkpoint, None) if checkpoint else None
     server = PolicyServer(policy, kwargs, host=host, port=port, image_size=size).start()

@@ -66,10 +66,17 @@ def config_diff(found: dict, wanted: dict) -> list[str]:
 
 
 def portable_path(path: str | os.PathLike) -> str:
-    """``path`` relative to the working directory when it lies inside it (``assets/act_cpu``),
-    else as given: what a board row or report names, the same on every clone of the project."""
-    p = Path(path)
+    """A shipped asset as ``assets/NAME`` wherever the package is installed, else ``path``
+    relative to the working directory when it lies inside it, else as given: what a board row or
+    report names, the same on every clone and install of the project."""
+    from crossformer_bench.assets import ASSETS_DIR
+
+    p = Path(path).resolve()
     try:
-        return p.resolve().relative_to(Path.cwd().resolve()).as_posix()
+        return "assets/" + p.relative_to(ASSETS_DIR.resolve()).as_posix()
+    except ValueError:
+        pass
+    try:
+        return p.relative_to(Path.cwd().resolve()).as_posix()
     except ValueError:
         return str(path)

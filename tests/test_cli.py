@@ -217,8 +217,8 @@ def test_references_refuses_an_unknown_policy_and_suite(tmp_path):
     assert "go1" in result.output
 
 
-def test_crossformer_needs_a_checkpoint_and_refuses_a_foreign_one(tmp_path):
-    result = _run("evaluate", "--policy", "crossformer", "--suite", "paper")
+def test_mlp_needs_a_checkpoint_and_crossformer_refuses_a_foreign_one(tmp_path):
+    result = _run("evaluate", "--policy", "mlp", "--suite", "paper")  # it ships no checkpoint
     assert result.exit_code != 0 and "needs a --checkpoint" in result.output
     foreign = tmp_path / "ckpt"
     foreign.mkdir()
