@@ -442,6 +442,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     from crossformer_bench.policies import get_learned
 
     learned = get_learned(cfg.policy)
+    # Adam's first moments of weights that see no gradient (a view's zero goal channels, the
+    # unscored steps of a head) decay into denormal floats, which x86 computes ~100x slower: a
+    # conv BC run fell from 4 to 0.4 steps/s by step 1900 with 580k of them in its optimizer.
+    torch.set_flush_denormal(True)
     out = Path(cfg.out)
     run_file = out / RUN_FILE
     if resume and cfg.continue_from:
