@@ -33,6 +33,7 @@ nav:
   - Evaluating your own policy: OWN_POLICY.md
   - Leaderboard: leaderboard.md
   - Datasets and the mixture: DATASETS.md
+  - LeRobot and RLDS formats: FORMATS.md
   - Training and checkpoints:
       - training/index.md
       - CrossFormer: training/crossformer.md

@@ -152,13 +152,16 @@ def read_manifest(root: str | Path) -> dict[str, Any]:
 
 def dataset_roots(path: str | Path) -> dict[str, Path]:
     """Dataset folders at ``path`` by dataset name: ``path`` itself if it holds a manifest, else
-    its subfolders that do (a mixture's folder)."""
+    its subfolders that do (a mixture's folder). A LeRobot v3 dataset there (``meta/info.json``)
+    joins them as its HDF5 copy, converted once into a cache (``data.lerobot.lerobot_roots``)."""
+    from crossformer_bench.data.lerobot import lerobot_roots
+
     path = Path(path)
     if (path / MANIFEST).exists():
         folders = [path]
     else:
         folders = sorted(p.parent for p in path.glob(f"*/{MANIFEST}"))
-    return {read_manifest(f)["dataset"]: f for f in folders}
+    return lerobot_roots(path, {read_manifest(f)["dataset"]: f for f in folders})
 
 
 def write_manifest(root: Path, manifest: dict[str, Any]) -> None:
