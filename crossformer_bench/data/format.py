@@ -180,6 +180,17 @@ def verify_shards(root: str | Path, manifest: dict[str, Any] | None = None) -> N
             raise DatasetError(f"{path}: checksum mismatch (the shard was changed or truncated)")
 
 
+def read_complete(root: str | Path, verify: bool = True) -> dict[str, Any]:
+    """The manifest of the complete dataset at ``root``, its shards checked (``verify``);
+    ``DatasetError`` for one still being generated or damaged."""
+    manifest = read_manifest(root)
+    if not manifest.get("complete"):
+        raise DatasetError(f"{root}: the dataset is not complete (rerun its generate command)")
+    if verify:
+        verify_shards(root, manifest)
+    return manifest
+
+
 def summarize(values: np.ndarray) -> dict[str, list[float]]:
     """mean, std, min, max, p01 and p99 of ``values`` (N, D) along N."""
     v = np.asarray(values, dtype=np.float64)

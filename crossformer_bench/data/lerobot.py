@@ -60,10 +60,10 @@ from crossformer_bench.data.format import (
     Episode,
     compute_stats,
     open_shard,
+    read_complete,
     read_manifest,
     sha256,
     shard_name,
-    verify_shards,
     write_manifest,
     write_shard,
 )
@@ -586,10 +586,7 @@ def _write_lerobot(
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    manifest = read_manifest(root)
-    if not manifest.get("complete"):
-        raise DatasetError(f"{root}: the dataset is not complete (rerun its generate command)")
-    verify_shards(root, manifest)
+    manifest = read_complete(root)
     ds = get_dataset(manifest["dataset"])
     emb = spec.EMBODIMENTS[ds.embodiment]
     if emb.control_hz != int(emb.control_hz):

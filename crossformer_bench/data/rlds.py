@@ -30,7 +30,11 @@ import numpy as np
 
 from crossformer_bench import __version__, spec
 from crossformer_bench.data.datasets import get_dataset
-from crossformer_bench.data.format import DatasetError, open_shard, read_manifest, verify_shards
+from crossformer_bench.data.format import (
+    DatasetError,
+    open_shard,
+    read_complete,
+)
 from crossformer_bench.data.lerobot import _demo_number, _plain
 
 RLDS_VERSION = "1.0.0"
@@ -179,10 +183,7 @@ def write_rlds(
     (``tfds.builder_from_directory(dest)`` reads it); returns its summary."""
     tfds = _tfds()
     root, dest = Path(root), Path(dest)
-    manifest = read_manifest(root)
-    if not manifest.get("complete"):
-        raise DatasetError(f"{root}: the dataset is not complete (rerun its generate command)")
-    verify_shards(root, manifest)
+    manifest = read_complete(root)
     ds = get_dataset(manifest["dataset"])
     emb = spec.EMBODIMENTS[ds.embodiment]
     found = _scan(root, manifest)

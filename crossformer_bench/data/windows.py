@@ -51,9 +51,9 @@ from crossformer_bench.data.datasets import get_dataset
 from crossformer_bench.data.format import (
     DatasetError,
     open_shard,
+    read_complete,
     read_manifest,
     read_stats,
-    verify_shards,
 )
 from crossformer_bench.data.mixture import Mixture
 
@@ -100,10 +100,7 @@ def _load_source(
     manifest = read_manifest(root)
     if manifest.get("dataset") != name:
         raise DatasetError(f"{root}: holds dataset {manifest.get('dataset')!r}, not {name!r}")
-    if not manifest.get("complete"):
-        raise DatasetError(f"{root}: the dataset is not complete (rerun its generate command)")
-    if verify:
-        verify_shards(root, manifest)
+    read_complete(root, verify)
     episodes = []
     for shard in manifest["shards"]:
         with open_shard(root / shard["file"]) as f:

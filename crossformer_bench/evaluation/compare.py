@@ -47,6 +47,13 @@ class Run:
     scores: dict[tuple[str, int], float]
 
 
+def verdict(p: float, diff: float, alpha: float, a: str, b: str) -> str:
+    """Which of ``a`` and ``b`` is better at level ``alpha``, or that the data cannot tell."""
+    if p >= alpha:
+        return "cannot tell"
+    return f"{a} better" if diff > 0 else f"{b} better"
+
+
 @dataclass(frozen=True)
 class RowComparison:
     """One row: ``a`` minus ``b`` over the seeds both ran."""
@@ -63,9 +70,7 @@ class RowComparison:
     test: str
 
     def verdict(self, alpha: float, a: str, b: str) -> str:
-        if self.p_holm >= alpha:
-            return "cannot tell"
-        return f"{a} better" if self.diff > 0 else f"{b} better"
+        return verdict(self.p_holm, self.diff, alpha, a, b)
 
 
 @dataclass(frozen=True)
@@ -79,9 +84,7 @@ class GroupComparison:
     p_value: float
 
     def verdict(self, alpha: float, a: str, b: str) -> str:
-        if self.p_value >= alpha:
-            return "cannot tell"
-        return f"{a} better" if self.diff > 0 else f"{b} better"
+        return verdict(self.p_value, self.diff, alpha, a, b)
 
 
 @dataclass(frozen=True)
