@@ -2,8 +2,9 @@
 they compute (``evaluate --latency-ms``), one run per (policy, row, latency).
 
 Usage: ``python bench/latency_sweep.py [--latencies 0,50,100,200] [--trials 12] [--workers 1]
-[--root runs/latency] [--out docs/results] POLICY:CHECKPOINT:ENV_ID ...``, e.g.
-``crossformer:assets/crossformer_cpu:CrossFormer/LoCoBot-ObstacleAvoidance-v0``. Each run
+[--root runs/latency] [--out docs/results] POLICY:CHECKPOINT:ENV_ID[:TRIALS] ...``, e.g.
+``crossformer:assets/crossformer_cpu:CrossFormer/LoCoBot-ObstacleAvoidance-v0`` (``TRIALS``: that
+target's trial count instead of ``--trials``). Each run
 resumes in its own folder under ``--root``; the episodes are the ``dev`` protocol's (tuning
 seeds, never the board's), the same seeds at every latency, so neighbouring latencies compare
 paired. Writes ``latency.png`` (score with its 95% interval against latency, a line per policy
@@ -32,7 +33,7 @@ def _run_dir(root: Path, policy: str, env_id: str, ms: str) -> Path:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("targets", nargs="+", help="POLICY:CHECKPOINT:ENV_ID")
+    parser.add_argument("targets", nargs="+", help="POLICY:CHECKPOINT:ENV_ID[:TRIALS]")
     parser.add_argument("--latencies", default="0,50,100,200")
     parser.add_argument("--trials", type=int, default=12)
     parser.add_argument("--workers", type=int, default=1)
@@ -43,14 +44,15 @@ def main() -> None:
     latencies = [m.strip() for m in args.latencies.split(",")]
     rows = []
     for target in args.targets:
-        policy, checkpoint, env_id = target.split(":", 2)
+        policy, checkpoint, env_id, *count = target.split(":")
+        trials = int(count[0]) if count else args.trials
         env = spec.ENVS[env_id]
         runs = []
         for ms in latencies:
             config = RunConfig(
                 policy=policy,
                 protocol=PROTOCOL,
-                trials=args.trials,
+                trials=trials,
                 checkpoint=str(Path(checkpoint).resolve()),
                 image_size=args.image_size,
                 latency=parse_latency(ms),
