@@ -34,7 +34,7 @@ from crossformer_bench.evaluation.results import summarize
 from crossformer_bench.training.trainer import single_dataset_run, train
 
 FAMILIES = tuple(
-    name for name, ds in DATASETS.items() if any(spec.ENVS[i].evaluated for i in ds.env_ids)
+    name for name, ds in DATASETS.items() if any(not spec.ENVS[i].data_only for i in ds.env_ids)
 )
 
 

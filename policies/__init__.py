@@ -46,30 +46,33 @@ class _Lazy(Mapping):
         return len(self._names)
 
 
-_BUILT_IN = {
-    "scripted": "scripted:ScriptedPolicy",
+# The one registration point of each built-in policy: its factory's ``module:Class`` (what
+# ``evaluate`` and ``serve`` build) and, for a trainable one, its model class in ``modeling.py``
+# beside its ``configuration.py`` (what ``train`` builds; ``CONFIGS`` and ``get_config`` there).
+_BUILT_IN: dict[str, tuple[str, str | None]] = {
+    "scripted": ("scripted:ScriptedPolicy", None),
     # Each env's reference expert (scripted, or the RL expert for Go1): the same policy.
-    "expert": "scripted:ScriptedPolicy",
-    "random": "random_policy:RandomPolicy",
+    "expert": ("scripted:ScriptedPolicy", None),
+    "random": ("random_policy:RandomPolicy", None),
     # Blind floors: open-loop replay of an expert demo, and the expert's mean action.
-    "replay": "blind:ReplayPolicy",
-    "mean-action": "blind:MeanActionPolicy",
-    "crossformer": "crossformer.policy:CrossFormerPolicy",
+    "replay": ("blind:ReplayPolicy", None),
+    "mean-action": ("blind:MeanActionPolicy", None),
+    "crossformer": ("crossformer.policy:CrossFormerPolicy", "CrossFormerModel"),
     # A proprio-only MLP: the small BC reference of the Go1 rows, a no-vision floor on ALOHA.
-    "mlp": "mlp.policy:MLPPolicy",
+    "mlp": ("mlp.policy:MLPPolicy", "MLPModel"),
     # Conv behaviour cloning (FiLM conv encoder per view, action chunks): the fast small policy.
-    "convbc": "convbc.policy:ConvBCPolicy",
+    "convbc": ("convbc.policy:ConvBCPolicy", "ConvBCModel"),
     # ACT (action chunking with transformers): the best prior method on ALOHA.
-    "act": "act.policy:ACTPolicy",
+    "act": ("act.policy:ACTPolicy", "ACTModel"),
     # A ViNT-like navigation policy: the best prior method on LoCoBot and the Tello.
-    "vint": "vint.policy:ViNTPolicy",
+    "vint": ("vint.policy:ViNTPolicy", "ViNTModel"),
     # After Yang et al. 2024: navigation and manipulation in one aligned action space.
-    "aligned": "aligned.policy:AlignedPolicy",
+    "aligned": ("aligned.policy:AlignedPolicy", "AlignedModel"),
     # A policy served over a websocket (`crossformer-bench serve`, or an openpi-style server).
-    "remote": "remote:RemotePolicy",
+    "remote": ("remote:RemotePolicy", None),
 }
 POLICIES: Mapping[str, Callable[..., Policy]] = _Lazy(
-    lambda name: _import_path(f"{_PKG}.{_BUILT_IN[name]}"), list(_BUILT_IN)
+    lambda name: _import_path(f"{_PKG}.{_BUILT_IN[name][0]}"), list(_BUILT_IN)
 )
 
 
@@ -82,16 +85,16 @@ class LearnedPolicy:
     get_config: Callable[..., Any]
     build_model: Callable[[Any], Any]
 
+    def parameter_count(self, config: Any) -> int:
+        """The model's parameters at ``config``, built on torch's meta device (no memory)."""
+        import torch
 
-# Each trainable policy's folder and model class (``configuration.py`` beside ``modeling.py``).
-_TRAINABLE = {
-    "crossformer": "CrossFormerModel",
-    "mlp": "MLPModel",
-    "convbc": "ConvBCModel",
-    "act": "ACTModel",
-    "vint": "ViNTModel",
-    "aligned": "AlignedModel",
-}
+        with torch.device("meta"):
+            return sum(p.numel() for p in self.build_model(config).parameters())
+
+
+# The trainable policies' model classes, from their ``_BUILT_IN`` entries.
+_TRAINABLE = {name: model for name, (_, model) in _BUILT_IN.items() if model is not None}
 
 
 def _learned(name: str) -> LearnedPolicy:

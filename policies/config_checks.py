@@ -5,8 +5,8 @@ missing, and building a named config with overrides. Errors name the config clas
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import fields, is_dataclass, replace
-from typing import Any
+from dataclasses import asdict, fields, is_dataclass, replace
+from typing import Any, ClassVar
 
 from crossformer_bench import spec
 
@@ -116,3 +116,48 @@ def named_config(configs: Mapping[str, Callable[[], Any]], what: str, name: str,
             )
         overrides[outer] = replace(sub, **inner)
     return replace(base, **overrides)
+
+
+class PolicyConfig:
+    """The base of each learned policy's typed config (a frozen dataclass): its JSON round trip
+    (a checkpoint's ``config.json``) and its named sizes, declared once here.
+
+    A subclass sets ``WHAT`` (its name in errors), ``TUPLES`` (tuple fields, lists in JSON),
+    ``NESTED`` (sub-config fields and their class, rebuilt by ``from_dict(d, owner)``) and
+    ``ADDED`` (fields added after checkpoints were shipped, with the value those were built
+    with); its ``__post_init__`` runs the checks it needs (``check_sizes``, ``check_execution``).
+    """
+
+    WHAT: ClassVar[str] = ""
+    TUPLES: ClassVar[tuple[str, ...]] = ("heads",)
+    NESTED: ClassVar[dict[str, Any]] = {}
+    ADDED: ClassVar[dict[str, Any]] = {}
+
+    def to_dict(self) -> dict[str, Any]:
+        """The config as JSON-ready values: tuples as lists, sub-configs as their dicts."""
+        d = asdict(self)
+        for name in self.TUPLES:
+            d[name] = list(getattr(self, name))
+        for name in self.NESTED:
+            d[name] = getattr(self, name).to_dict()
+        return d
+
+    @classmethod
+    def from_dict(cls, d: Any):
+        """Rebuild a config from ``to_dict``; an unknown or missing field is an error, a field
+        of ``ADDED`` missing takes the value older checkpoints were built with."""
+        if isinstance(d, dict):
+            d = {**{k: v for k, v in cls.ADDED.items() if k not in d}, **d}
+        check_fields(cls, cls.WHAT, d)
+        values = dict(d)
+        for name, sub in cls.NESTED.items():
+            values[name] = sub.from_dict(d[name], cls.WHAT)
+        for name in cls.TUPLES:
+            values[name] = tuple(d[name])
+        return cls(**values)
+
+    @classmethod
+    def named(cls, configs: Mapping[str, Callable[[], Any]], name: str, **overrides: Any):
+        """A fresh config ``name`` of ``configs`` (the policy's named sizes) with
+        ``overrides`` (``named_config``)."""
+        return named_config(configs, cls.WHAT, name, **overrides)

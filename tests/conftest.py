@@ -16,6 +16,30 @@ if os.environ.get("PYTEST_XDIST_WORKER"):
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
+# The training tests' tiny run: a policy's ``tiny`` config for a few in-process steps.
+TINY_TRAINING = {
+    "config": "tiny",
+    "steps": 10,
+    "batch_size": 4,
+    "warmup": 2,
+    "val_every": 10,
+    "val_batches": 1,
+    "log_every": 5,
+    "workers": 0,
+}
+
+
+@pytest.fixture(scope="session")
+def tiny_train_config():
+    """``make(out, data, **overrides)``: the ``TrainConfig`` of a tiny training run."""
+    from crossformer_bench.training import TrainConfig
+
+    def make(out, data, **overrides):
+        return TrainConfig(out=str(out), data=str(data), **{**TINY_TRAINING, **overrides})
+
+    return make
+
+
 @pytest.fixture
 def run_toy(tmp_path):
     """Run the toy env (``policy``, ``protocol``, ...) into ``tmp_path / "run"``."""

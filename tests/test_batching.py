@@ -21,31 +21,19 @@ from crossformer_bench.policies import ChunkExecutor, Policy, PolicyUnavailable
 from crossformer_bench.policies.base import act_batch
 from crossformer_bench.policies.crossformer.policy import CrossFormerPolicy
 from crossformer_bench.spec import ENVS
-from crossformer_bench.training import TrainConfig, train
+from crossformer_bench.training import train
 
 CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
 SPOON = "CrossFormer/WidowX-SpoonOnCloth-v0"
 
 
 @pytest.fixture(scope="module")
-def ckpt(tmp_path_factory):
+def ckpt(tmp_path_factory, tiny_train_config):
     """A tiny CrossFormer trained for 10 steps on 4 generated WidowX episodes at 16 px."""
     root = tmp_path_factory.mktemp("data")
     generate(GenerateConfig("widowx_sim", 4, image_size=16), root / "widowx_sim")
     out = tmp_path_factory.mktemp("run") / "tiny"
-    cfg = TrainConfig(
-        out=str(out),
-        data=str(root),
-        config="tiny",
-        steps=10,
-        batch_size=4,
-        warmup=2,
-        val_every=10,
-        val_batches=1,
-        log_every=5,
-        workers=0,
-    )
-    train(cfg)
+    train(tiny_train_config(out, root))
     return str(out / "best")
 
 

@@ -7,7 +7,7 @@ from toy_env import TOY_ID, TOY_SPEC
 from typer.testing import CliRunner
 
 from crossformer_bench import cli, leaderboard
-from crossformer_bench.evaluation import PROTOCOLS
+from crossformer_bench.evaluation import PROTOCOLS, pipeline
 from crossformer_bench.spec import ENVS
 
 runner = CliRunner()
@@ -78,7 +78,7 @@ def test_unknown_protocol_and_unbuilt_env():
 
 
 def test_evaluate_writes_every_output_and_resumes(monkeypatch, tmp_path):
-    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    monkeypatch.setattr(pipeline, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
     out = tmp_path / "out"
     args = ["evaluate", "--policy", "scripted", "--suite", TOY_ID, "--out", str(out)]
     result = _run(*args, "--image-size", "8")
@@ -93,7 +93,7 @@ def test_evaluate_writes_every_output_and_resumes(monkeypatch, tmp_path):
         "submission.csv",
         ".lock",  # the run lock's file, free once the run ended
     }
-    rows = leaderboard.validate(out / "submission.csv", cli.ENVS)
+    rows = leaderboard.validate(out / "submission.csv", pipeline.ENVS)
     assert [(r["submission"], r["env_id"], r["trials"], r["score"]) for r in rows] == [
         ("out", TOY_ID, 4, 1.0)
     ]
@@ -109,7 +109,7 @@ def test_evaluate_writes_every_output_and_resumes(monkeypatch, tmp_path):
 
 
 def test_trials_below_the_protocol_write_no_submission(monkeypatch, tmp_path):
-    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    monkeypatch.setattr(pipeline, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
     out = tmp_path / "out"
     result = _run(
         "evaluate",
@@ -130,7 +130,7 @@ def test_trials_below_the_protocol_write_no_submission(monkeypatch, tmp_path):
 
 
 def test_a_dev_protocol_run_writes_no_submission(monkeypatch, tmp_path):
-    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    monkeypatch.setattr(pipeline, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
     out = tmp_path / "out"
     args = ["--suite", TOY_ID, "--out", str(out), "--protocol", "dev", "--image-size", "8"]
     result = _run("evaluate", "--policy", "scripted", *args)
@@ -169,7 +169,7 @@ def test_suite_takes_several_ids_after_one_option(args):
 
 
 def test_evaluate_record_writes_a_rerun_recording_per_episode(monkeypatch, tmp_path):
-    monkeypatch.setattr(cli, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
+    monkeypatch.setattr(pipeline, "ENVS", {**ENVS, TOY_ID: TOY_SPEC})
     rec = tmp_path / "rrd"
     args = ["evaluate", "--policy", "scripted", "--suite", TOY_ID, "--out", str(tmp_path / "o")]
     result = _run(*args, "--image-size", "8", "--trials", "2", "--record", str(rec))
@@ -249,7 +249,7 @@ def test_evaluate_refuses_another_image_size_than_the_checkpoint(tmp_path):
 
 
 def test_train_set_overrides_a_nested_config_field_and_names_a_bad_one(tmp_path):
-    from crossformer_bench.cli import _config_override
+    from crossformer_bench.cli.train import _config_override
     from crossformer_bench.policies.crossformer.configuration import get_config
 
     assert _config_override("encoder.tokens=grid") == ("encoder.tokens", "grid")

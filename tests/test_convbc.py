@@ -107,23 +107,17 @@ def test_config_validates_and_round_trips():
 
 
 @pytest.fixture(scope="module")
-def widowx_run(tmp_path_factory):
+def widowx_run(tmp_path_factory, tiny_train_config):
     root = tmp_path_factory.mktemp("data")
     generate(GenerateConfig("widowx_sim", 4, image_size=16), root / "widowx_sim")
     out = tmp_path_factory.mktemp("run") / "convbc"
-    cfg = TrainConfig(
-        out=str(out),
-        data=str(root),
+    cfg = tiny_train_config(
+        out,
+        root,
         policy="convbc",
-        config="tiny",
         mixture="single:widowx_sim",
-        steps=10,
         batch_size=8,
-        warmup=2,
         val_every=5,
-        val_batches=1,
-        log_every=5,
-        workers=0,
         model_overrides=(("heads", ("single_arm",)),),
     )
     train(cfg)

@@ -35,7 +35,7 @@ def _stand(env, steps):
 
 def test_the_row_stands_beside_the_papers_and_has_its_own_dataset():
     row = spec.ENVS[ROW]
-    assert row.beside_paper and row.evaluated and row.metric == spec.NORMALIZED_REWARD
+    assert row.headroom and not row.data_only and row.metric == spec.NORMALIZED_REWARD
     assert row not in spec.paper_env_specs() and len(spec.paper_env_specs()) == 13
     assert spec.suite_env_specs("headroom") == [row]
     assert row in spec.suite_env_specs("all")

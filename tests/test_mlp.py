@@ -66,24 +66,13 @@ def test_config_validates_and_round_trips():
 
 
 @pytest.fixture(scope="module")
-def go1_run(tmp_path_factory):
+def go1_run(tmp_path_factory, tiny_train_config):
     root = tmp_path_factory.mktemp("data")
     generate(GenerateConfig("go1_sim", 2, image_size=16), root / "go1_sim")
     generate(GenerateConfig("widowx_sim", 2, image_size=16), root / "widowx_sim")
     out = tmp_path_factory.mktemp("run") / "mlp"
-    cfg = TrainConfig(
-        out=str(out),
-        data=str(root),
-        policy="mlp",
-        config="tiny",
-        mixture="single:go1_sim",
-        steps=10,
-        batch_size=8,
-        warmup=2,
-        val_every=5,
-        val_batches=1,
-        log_every=5,
-        workers=0,
+    cfg = tiny_train_config(
+        out, root, policy="mlp", mixture="single:go1_sim", batch_size=8, val_every=5
     )
     train(cfg)
     return cfg

@@ -36,7 +36,7 @@ ROWS = [
     (name, s.id)
     for name in SHIPPED
     for s in ENVS.values()
-    if s.evaluated and EMBODIMENTS[s.embodiment].head in TRAINED_HEADS[name]
+    if not s.data_only and EMBODIMENTS[s.embodiment].head in TRAINED_HEADS[name]
 ]
 
 

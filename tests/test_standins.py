@@ -26,7 +26,7 @@ ENVS_DIR = Path(__file__).resolve().parents[1] / "envs"
 def test_spec_rows_are_data_only_and_name_their_paper_dataset(env_id):
     embodiment, dataset, hz, metric = STANDINS[env_id]
     row = spec.ENVS[env_id]
-    assert row.registered and not row.evaluated
+    assert row.registered and row.data_only
     assert row.embodiment == embodiment and row.metric == metric and row.paper_trials == 10
     emb = spec.EMBODIMENTS[embodiment]
     assert emb.paper_dataset == dataset and emb.control_hz == hz and not emb.zero_shot

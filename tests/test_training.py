@@ -40,20 +40,9 @@ def data(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def run(data, tmp_path_factory):
+def run(data, tmp_path_factory, tiny_train_config):
     out = tmp_path_factory.mktemp("run") / "tiny"
-    cfg = TrainConfig(
-        out=str(out),
-        data=str(data),
-        config="tiny",
-        steps=20,
-        batch_size=4,
-        warmup=5,
-        val_every=10,
-        val_batches=2,
-        log_every=5,
-        workers=0,
-    )
+    cfg = tiny_train_config(out, data, steps=20, warmup=5, val_batches=2)
     train(cfg)
     return cfg
 
@@ -104,17 +93,16 @@ def test_resume_continues_and_refuses_another_run(run):
     assert steps == sorted(steps) and "123" not in {r["value"] for r in rows}
 
 
-def test_a_new_machine_continues_from_the_committed_state_without_a_gap(data, tmp_path):
+def test_a_new_machine_continues_from_the_committed_state_without_a_gap(
+    data, tmp_path, tiny_train_config
+):
     import shutil
     from dataclasses import replace
     from pathlib import Path
 
     from crossformer_bench.training.trainer import CONTINUE_DIR
 
-    first = TrainConfig(
-        out=str(tmp_path / "here"), data=str(data), config="tiny", steps=15, batch_size=4,
-        warmup=5, val_every=10, val_batches=2, log_every=5, workers=0,
-    )  # fmt: skip
+    first = tiny_train_config(tmp_path / "here", data, steps=15, warmup=5, val_batches=2)
     train(first)
     committed = tmp_path / "committed"  # what the repository keeps of the run: continue/
     shutil.copytree(Path(first.out) / CONTINUE_DIR, committed)

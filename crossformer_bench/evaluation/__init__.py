@@ -1,5 +1,10 @@
 """Evaluation: protocols (trial counts, seeds, intervals), the episode runner and the results."""
 
+from crossformer_bench.evaluation.pipeline import (
+    EvaluationError,
+    EvaluationResult,
+    run_evaluation,
+)
 from crossformer_bench.evaluation.protocol import PROTOCOLS, Protocol, get_protocol
 from crossformer_bench.evaluation.results import (
     REFERENCE_POLICIES,
@@ -13,6 +18,8 @@ from crossformer_bench.evaluation.results import (
 from crossformer_bench.evaluation.runner import RunConfig, evaluate
 
 __all__ = [
+    "EvaluationError",
+    "EvaluationResult",
     "PROTOCOLS",
     "REFERENCE_POLICIES",
     "Reference",
@@ -23,6 +30,7 @@ __all__ = [
     "get_protocol",
     "plot_results",
     "reference_scores",
+    "run_evaluation",
     "render_markdown",
     "summarize",
 ]

@@ -69,6 +69,36 @@ class ReportError(ValueError):
     message names the folder."""
 
 
+class ColumnError(ValueError):
+    """A ``report`` column argument that is neither RUN nor LABEL=RUN[,RUN...]."""
+
+
+def parse_columns(args: Sequence[str]) -> list[tuple[str, list[str]]]:
+    """The ``report`` command's column arguments, RUN or LABEL=RUN[,RUN...], as (label, runs):
+    a bare folder is labelled by its run's policy, with the folder's name beside a repeat."""
+    parsed = []
+    for arg in args:
+        label, sep, runs = arg.partition("=")
+        if not sep:
+            label, runs = "", arg
+        paths = [r for r in runs.split(",") if r]
+        if sep and (not label or not paths):
+            raise ColumnError(f"{arg!r}: a column is RUN or LABEL=RUN[,RUN...]")
+        parsed.append([label, paths])
+    for column in parsed:  # a bare folder: its policy's name, the folder's beside a repeat
+        if not column[0]:
+            cfg = Path(column[1][0]) / CONFIG_FILE
+            try:
+                column[0] = str(json.loads(cfg.read_text())["policy"])
+            except (OSError, ValueError, KeyError, TypeError):
+                column[0] = Path(column[1][0]).name
+    labels = [c[0] for c in parsed]
+    for column in parsed:
+        if labels.count(column[0]) > 1 and "=" not in column[0]:
+            column[0] = f"{column[0]} ({Path(column[1][0]).name})"
+    return [(label, runs) for label, runs in parsed]
+
+
 @dataclass(frozen=True)
 class Score:
     """One cell: a score, its interval (``None`` where the protocol gives none) and trials."""
@@ -170,10 +200,10 @@ def load_column(label: str, runs: Sequence[str | Path]) -> tuple[Column, str, st
     rows = {r.spec.id: Score(r.score, r.ci, r.trials) for r in every}
     # The averages are over the paper's rows, as the paper's are: a row beside them (a harder
     # version of one) is shown, not averaged.
-    results = [r for r in every if not r.spec.beside_paper]
+    results = [r for r in every if not r.spec.headroom]
     by_embodiment: dict[str, list[dict[str, Any]]] = {}
     for e in episodes:
-        if not spec.ENVS[e["env_id"]].beside_paper:
+        if not spec.ENVS[e["env_id"]].headroom:
             by_embodiment.setdefault(spec.ENVS[e["env_id"]].embodiment, []).append(e)
     embodiments = {}
     for embodiment, average in embodiment_averages(results).items():
@@ -264,7 +294,7 @@ def build_report(columns: Sequence[tuple[str, Sequence[str | Path]]]) -> Report:
 
 
 def _paper_rows(run: Run) -> Run:
-    scores = {k: v for k, v in run.scores.items() if not spec.ENVS[k[0]].beside_paper}
+    scores = {k: v for k, v in run.scores.items() if not spec.ENVS[k[0]].headroom}
     return Run(run.name, run.path, run.config, scores)
 
 
@@ -326,7 +356,7 @@ def _paper_averages(rows: Sequence[spec.EnvSpec]) -> dict[str, tuple[float | Non
         results = [
             TaskResult(r, r.paper_trials, getattr(r, field), None, 0, 0, 0)
             for r in rows
-            if getattr(r, field) is not None and not r.beside_paper
+            if getattr(r, field) is not None and not r.headroom
         ]
         a = overall_average(results)
         b = overall_average(results, spec.EXCLUDED_FROM_BEST_PRIOR_AVERAGE)
@@ -360,11 +390,11 @@ def render_markdown(report: Report) -> str:
                 for c in cols
             )
             paper = " | ".join(_paper(getattr(r, f)) for _, f in PAPER_COLUMNS)
-            if r.beside_paper:
+            if r.headroom:
                 paper = " | ".join("" for _ in PAPER_COLUMNS)
             first = embodiment if i == 0 else ""
             lines.append(f"| {first} | {task_text(r)} | {ours} | {paper} |")
-        if sum(not r.beside_paper for r in group) > 1:
+        if sum(not r.headroom for r in group) > 1:
             ours = " | ".join(
                 _cell(c.embodiments.get(embodiment)) + _mark(report, c.label, embodiment)
                 for c in cols
@@ -520,7 +550,7 @@ def _paper_embodiment(report: Report, field: str, embodiment: str) -> float | No
     rows = [
         r
         for r in report.rows
-        if r.embodiment == embodiment and not r.beside_paper and getattr(r, field) is not None
+        if r.embodiment == embodiment and not r.headroom and getattr(r, field) is not None
     ]
     if not rows:
         return None

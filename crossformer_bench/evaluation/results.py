@@ -152,7 +152,7 @@ def reference_scores(
 def task_text(spec: EnvSpec) -> str:
     """The task as the paper's table words it; a row added beside the paper's says which it is."""
     text = spec.task[:1].upper() + spec.task[1:]
-    return f"{text} ({spec.id.split('/')[-1]})" if spec.beside_paper else text
+    return f"{text} ({spec.id.split('/')[-1]})" if spec.headroom else text
 
 
 def render_markdown(

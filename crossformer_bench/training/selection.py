@@ -32,7 +32,7 @@ PROTOCOL = "dev"
 def dataset_rows(datasets: list[str]) -> list[spec.EnvSpec]:
     """The evaluated, built rows (paper and headroom) that the ``datasets`` record."""
     envs = {e for d in datasets if d in DATASETS for e in DATASETS[d].env_ids}
-    return [s for s in spec.ENVS.values() if s.id in envs and s.evaluated and s.registered]
+    return [s for s in spec.ENVS.values() if s.id in envs and not s.data_only and s.registered]
 
 
 def kept_checkpoints(run: str | Path) -> list[Path]:

@@ -48,14 +48,14 @@ def _md(head: Sequence[str], body: Sequence[Sequence[str]]) -> str:
 
 
 def _kind(spec: EnvSpec) -> str:
-    if not spec.evaluated:
+    if spec.data_only:
         return "data only"
-    return "headroom" if spec.beside_paper else "paper"
+    return "headroom" if spec.headroom else "paper"
 
 
 def _trials(spec: EnvSpec) -> str:
     """The paper and extended protocols' trial counts, in the row's unit."""
-    if not spec.evaluated:
+    if spec.data_only:
         return "-"
     paper, extended = (PROTOCOLS[p].trials(spec) for p in ("paper", "extended"))
     return f"{paper} / {extended} {spec.trial_unit}"

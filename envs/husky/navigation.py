@@ -27,7 +27,7 @@ class HuskyNavigationEnv(NavEnv):
     Stands in for the GNM navigation data (the paper's GNM mix includes Husky recordings from
     RECON and SCAND). Two locations, 3.2 to 3.6 m wide paths between low hedges: a park path
     that weaves past a rock and a crate, and a farm track with two bends. The env is not part
-    of the paper's evaluation table (``evaluated=False``): it exists so the data generators can
+    of the paper's evaluation table (``data_only=True``): it exists so the data generators can
     record a Husky dataset for the training mixture. The shared ``NavEnv`` docstring documents
     the map, metric, options and info.
 

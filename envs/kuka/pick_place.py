@@ -46,7 +46,7 @@ class KukaPickPlaceEnv(PickPlaceTask, ArmTabletopEnv):
     block in the bin"; with ``random_task=True`` the object is drawn per seed from all four and
     named in the instruction, "put the <colour> <object> in the bin", for more varied data.
     The env is not part of the paper's evaluation
-    table (``evaluated=False``): it exists so the data generators can record a Kuka dataset.
+    table (``data_only=True``): it exists so the data generators can record a Kuka dataset.
 
     ## Robot
     The iiwa 14 (kinematics, limits and masses converted once from pybullet_data's

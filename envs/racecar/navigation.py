@@ -45,7 +45,7 @@ class RacecarNavigationEnv(NavEnv):
     recordings of the Seattle and Berkeley datasets). Two locations, 3 m wide between 0.6 m
     walls: an indoor track with a left turn and a basement corridor with an S-bend; their routes
     turn on 2 m arcs, more than twice the car's minimum turning radius. The env is not part of
-    the paper's evaluation table (``evaluated=False``): it exists so the data generators can
+    the paper's evaluation table (``data_only=True``): it exists so the data generators can
     record a racecar dataset. The shared ``NavEnv`` docstring documents the map, metric, options
     and info.
 

@@ -44,7 +44,7 @@ class XArmMoveNearEnv(PickPlaceTask, ArmTabletopEnv):
     positions and yaws. The instruction (``info["task"]`` ``language_instruction``) is the spec
     row's, "move the coke can near the green apple"; with ``random_task=True`` the object and the
     target are drawn per seed from all four, "move the <object> near the <target>". The env is
-    not part of the paper's evaluation table (``evaluated=False``): it exists so the data
+    not part of the paper's evaluation table (``data_only=True``): it exists so the data
     generators can record a Fractal-like dataset.
 
     ## Robot

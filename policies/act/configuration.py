@@ -7,15 +7,14 @@ ensembled at evaluation, as the ACT paper runs it.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench.policies.config_checks import (
+    PolicyConfig,
     check_execution,
-    check_fields,
     check_sizes,
-    named_config,
 )
 from crossformer_bench.policies.crossformer.configuration import EncoderConfig
 
@@ -24,12 +23,15 @@ DEFAULT_EXECUTION = MappingProxyType({"bimanual": {"mode": "ensemble", "execute"
 
 
 @dataclass(frozen=True)
-class ACTConfig:
+class ACTConfig(PolicyConfig):
     """The architecture. ``hidden`` is the transformer width; ``encoder_layers`` and
     ``decoder_layers`` the policy's transformer encoder (over image, proprio and latent tokens)
     and decoder (the chunk's queries); ``cvae_layers`` the CVAE encoder's (over the action chunk
     and proprio, training only); ``latent_dim`` the style variable's size and ``kl_weight`` its
     KL term's weight in the loss (ACT: 10). ``window`` is 1: ACT sees the current frame."""
+
+    WHAT = "ACT"
+    NESTED = {"encoder": EncoderConfig}
 
     name: str = "cpu"
     image_size: int = 64
@@ -85,16 +87,6 @@ class ACTConfig:
     def tokens_per_image(self) -> int:
         return self.encoder.cells(self.image_size)
 
-    def to_dict(self) -> dict[str, Any]:
-        return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> ACTConfig:
-        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
-        check_fields(cls, "ACT", d)
-        encoder = EncoderConfig.from_dict(d["encoder"], "ACT")
-        return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
-
 
 CONFIGS = MappingProxyType(
     {
@@ -117,4 +109,4 @@ CONFIGS = MappingProxyType(
 
 def get_config(name: str, **overrides: Any) -> ACTConfig:
     """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
-    return named_config(CONFIGS, "ACT", name, **overrides)
+    return ACTConfig.named(CONFIGS, name, **overrides)

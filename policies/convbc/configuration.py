@@ -10,16 +10,15 @@ the language features and the proprio window, and writes the head's whole action
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
 from crossformer_bench.policies.config_checks import (
+    PolicyConfig,
     check_execution,
-    check_fields,
     check_sizes,
-    named_config,
 )
 
 # The heads of embodiments with at least one camera: what a conv policy can control.
@@ -51,11 +50,15 @@ DEFAULT_EXECUTION = MappingProxyType(
 
 
 @dataclass(frozen=True)
-class ConvBCConfig:
+class ConvBCConfig(PolicyConfig):
     """The architecture (see the module docstring). ``widths`` are the conv stages' channels
     (each halves the image), ``groups`` GroupNorm's groups, ``film_dim`` the language features'
     size, ``hidden`` and ``mlp_layers`` each head's MLP, ``proprio_dim`` the proprio window's
     projection."""
+
+    WHAT = "ConvBC"
+    TUPLES = ("heads", "widths")
+    ADDED = {"chunks": {}}  # added after the first checkpoints: the heads' own chunks
 
     name: str = "cpu"
     image_size: int = 64
@@ -106,19 +109,6 @@ class ConvBCConfig:
         """Cells of an encoder's last feature map."""
         return (self.image_size // 2 ** len(self.widths)) ** 2
 
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["heads"], d["widths"] = list(self.heads), list(self.widths)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> ConvBCConfig:
-        """Rebuild a config from ``to_dict``; an unknown or missing field is an error (``chunks``,
-        added after the first checkpoints, defaults to the heads' own chunks)."""
-        d = {"chunks": {}, **d} if isinstance(d, dict) else d
-        check_fields(cls, "ConvBC", d)
-        return cls(**{**d, "heads": tuple(d["heads"]), "widths": tuple(d["widths"])})
-
 
 CONFIGS = MappingProxyType(
     {
@@ -140,4 +130,4 @@ CONFIGS = MappingProxyType(
 
 def get_config(name: str, **overrides: Any) -> ConvBCConfig:
     """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
-    return named_config(CONFIGS, "ConvBC", name, **overrides)
+    return ConvBCConfig.named(CONFIGS, name, **overrides)

@@ -13,10 +13,9 @@ from typing import Any, ClassVar
 
 from crossformer_bench import spec
 from crossformer_bench.policies.config_checks import (
+    PolicyConfig,
     check_execution,
-    check_fields,
     check_sizes,
-    named_config,
 )
 
 
@@ -146,7 +145,7 @@ class EncoderConfig:
 
 
 @dataclass(frozen=True)
-class CrossFormerConfig:
+class CrossFormerConfig(PolicyConfig):
     """The architecture: image size and window, encoders, transformer, heads and their execution.
 
     ``proprio_hidden`` is the hidden width of each proprio scalar's own tokenizer MLP (0: a
@@ -162,6 +161,9 @@ class CrossFormerConfig:
     history); its timesteps stay the paper's token groups. ``execution`` maps each head to
     ``ChunkExecutor`` arguments.
     """
+
+    WHAT = "CrossFormer"
+    NESTED = {"encoder": EncoderConfig}
 
     name: str = "cpu"
     image_size: int = 64
@@ -231,18 +233,6 @@ class CrossFormerConfig:
     @property
     def tokens_per_image(self) -> int:
         return self.encoder.cells(self.image_size)
-
-    def to_dict(self) -> dict[str, Any]:
-        return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> CrossFormerConfig:
-        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
-        if isinstance(d, dict):
-            d = {**{k: v for k, v in cls.ADDED.items() if k not in d}, **d}
-        check_fields(cls, "CrossFormer", d)
-        encoder = EncoderConfig.from_dict(d["encoder"], "CrossFormer")
-        return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
 
 
 def _paper() -> CrossFormerConfig:
@@ -324,4 +314,4 @@ CONFIGS = MappingProxyType(
 
 def get_config(name: str, **overrides: Any) -> CrossFormerConfig:
     """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
-    return named_config(CONFIGS, "CrossFormer", name, **overrides)
+    return CrossFormerConfig.named(CONFIGS, name, **overrides)

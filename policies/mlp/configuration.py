@@ -7,17 +7,12 @@ kind of small policy the headroom issue calibrated the Go1 row with (a 0.56M MLP
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
-from crossformer_bench.policies.config_checks import (
-    check_execution,
-    check_fields,
-    check_sizes,
-    named_config,
-)
+from crossformer_bench.policies.config_checks import PolicyConfig, check_execution, check_sizes
 
 
 def proprio_key(head: str) -> str:
@@ -40,10 +35,12 @@ DEFAULT_EXECUTION = MappingProxyType(
 
 
 @dataclass(frozen=True)
-class MLPConfig:
+class MLPConfig(PolicyConfig):
     """``layers`` hidden layers of ``width`` units (GELU, LayerNorm) per head, on the flattened
     normalised proprio of ``window`` steps. ``image_size`` is the data's (evaluation renders
     the envs at it; the model reads no image)."""
+
+    WHAT = "MLP"
 
     name: str = "cpu"
     image_size: int = 64
@@ -65,17 +62,6 @@ class MLPConfig:
             bad("heads", self.heads, f"must be a non-empty subset of {PROPRIO_HEADS}")
         check_execution("MLPConfig", self.heads, self.execution)
 
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["heads"] = list(self.heads)
-        return d
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> MLPConfig:
-        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
-        check_fields(cls, "MLP", d)
-        return cls(**{**d, "heads": tuple(d["heads"])})
-
 
 CONFIGS = MappingProxyType(
     {
@@ -87,4 +73,4 @@ CONFIGS = MappingProxyType(
 
 def get_config(name: str, **overrides: Any) -> MLPConfig:
     """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
-    return named_config(CONFIGS, "MLP", name, **overrides)
+    return MLPConfig.named(CONFIGS, name, **overrides)

@@ -8,16 +8,15 @@ a transformer; heads for the waypoint chunk and for the temporal distance to the
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench.data.windows import FUTURE_HORIZON
 from crossformer_bench.policies.config_checks import (
+    PolicyConfig,
     check_execution,
-    check_fields,
     check_sizes,
-    named_config,
 )
 from crossformer_bench.policies.crossformer.configuration import EncoderConfig
 
@@ -26,9 +25,12 @@ DEFAULT_EXECUTION = MappingProxyType({"nav": {"mode": "receding", "execute": 1}}
 
 
 @dataclass(frozen=True)
-class ViNTConfig:
+class ViNTConfig(PolicyConfig):
     """The architecture. ``distance_weight`` weighs the distance loss (L1 on the distance over
     ``max_distance``, the farthest the data's distance targets lie) against the action loss."""
+
+    WHAT = "ViNT"
+    NESTED = {"encoder": EncoderConfig}
 
     name: str = "cpu"
     image_size: int = 64
@@ -66,16 +68,6 @@ class ViNTConfig:
             bad("heads", self.heads, f"the ViNT-like policy has the nav head only: {HEADS}")
         check_execution("ViNTConfig", self.heads, self.execution)
 
-    def to_dict(self) -> dict[str, Any]:
-        return {**asdict(self), "heads": list(self.heads), "encoder": self.encoder.to_dict()}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> ViNTConfig:
-        """Rebuild a config from ``to_dict``; an unknown or missing field is an error."""
-        check_fields(cls, "ViNT", d)
-        encoder = EncoderConfig.from_dict(d["encoder"], "ViNT")
-        return cls(**{**d, "encoder": encoder, "heads": tuple(d["heads"])})
-
 
 CONFIGS = MappingProxyType(
     {
@@ -96,4 +88,4 @@ CONFIGS = MappingProxyType(
 
 def get_config(name: str, **overrides: Any) -> ViNTConfig:
     """A fresh config ``name`` with ``overrides``; an unknown name or field lists the valid ones."""
-    return named_config(CONFIGS, "ViNT", name, **overrides)
+    return ViNTConfig.named(CONFIGS, name, **overrides)
