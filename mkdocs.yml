@@ -49,6 +49,7 @@ nav:
       - The shipped CrossFormer: results/crossformer.md
       - The baselines: results/baselines.md
       - Headroom: results/headroom.md
+      - Latency in the loop: results/latency.md
   - Performance: performance.md
   - Ray: RAY.md
   - Reproducibility: REPRODUCIBILITY.md
