@@ -34,7 +34,7 @@ from crossformer_bench.evaluation.protocol import get_protocol
 
 ENVS_PACKAGE = "crossformer_bench.envs"
 # Modules of an env folder that do not make episodes: the scripted experts and the RL trainers.
-NOT_EPISODE_MODULES = ("expert", "experts", "train")
+NOT_EPISODE_MODULES = ("expert", "train")
 SPEC_FIELDS = ("id", "task", "modality", "metric", "max_episode_steps", "entry_point")
 LENGTH = 12
 

@@ -183,6 +183,6 @@ class AlohaCutSushiEnv(AlohaBimanualEnv):
         return self.success_evaluation(success, **st, partial_success=st["knife_drawn"])
 
     def make_expert(self, noise: float = 0.0):
-        from crossformer_bench.envs.aloha.experts import CutSushiExpert
+        from crossformer_bench.envs.aloha.expert import CutSushiExpert
 
         return CutSushiExpert(self, noise=noise)

@@ -84,6 +84,6 @@ class AlohaUncapEnv(AlohaBimanualEnv):
         )
 
     def make_expert(self, noise: float = 0.0):
-        from crossformer_bench.envs.aloha.experts import UncapExpert
+        from crossformer_bench.envs.aloha.expert import UncapExpert
 
         return UncapExpert(self, noise=noise)

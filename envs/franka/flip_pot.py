@@ -116,6 +116,6 @@ class FrankaFlipPotEnv(FrankaTabletopEnv):
         return self.success_evaluation(success, pot_up_cos=up, partial_success=self._tipped_ever)
 
     def make_expert(self, noise: float = 0.0):
-        from crossformer_bench.envs.franka.experts import FlipPotExpert
+        from crossformer_bench.envs.franka.expert import FlipPotExpert
 
         return FlipPotExpert(self, noise=noise)

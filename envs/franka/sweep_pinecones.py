@@ -96,6 +96,6 @@ class FrankaSweepPineconesEnv(FrankaTabletopEnv):
         )
 
     def make_expert(self, noise: float = 0.0):
-        from crossformer_bench.envs.franka.experts import SweepExpert
+        from crossformer_bench.envs.franka.expert import SweepExpert
 
         return SweepExpert(self, noise=noise)
