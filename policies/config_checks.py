@@ -156,6 +156,11 @@ class PolicyConfig:
             values[name] = tuple(d[name])
         return cls(**values)
 
+    @property
+    def data_window(self) -> int:
+        """How many timesteps of a training window the model reads (the loader builds no more)."""
+        return self.window
+
     @classmethod
     def named(cls, configs: Mapping[str, Callable[[], Any]], name: str, **overrides: Any):
         """A fresh config ``name`` of ``configs`` (the policy's named sizes) with

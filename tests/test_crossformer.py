@@ -260,6 +260,69 @@ def test_stacked_frames_give_one_timestep_the_frames_before_it():
         get_config("tiny", stack={"eyes": 2})
 
 
+def test_the_loader_builds_only_the_frames_the_heads_read():
+    """``data_window``: a single-arm ``cpu`` model reads one timestep of 2 stacked frames, so its
+    windows hold 2 frames, and the loss on the window's last 2 equals the loss on all 5."""
+    assert get_config("cpu", heads=("single_arm",)).data_window == 2
+    assert get_config("cpu", heads=("bimanual",)).data_window == 2
+    assert get_config("cpu").data_window == 5  # navigation reads the paper's 5
+    assert get_config("cpu_paper_window", heads=("single_arm",)).data_window == 5
+    cfg = get_config(
+        "tiny",
+        window=4,
+        heads=("single_arm",),
+        head_window={"single_arm": 1},
+        stack={"workspace": 2},
+    )
+    assert cfg.data_window == 2
+    torch.manual_seed(0)
+    net = CrossFormerModel(cfg).eval()
+    batch = example_batch(cfg, "WidowX", batch_size=3)
+    obs = batch["observation"]
+    cut = {k: v[:, -2:] for k, v in obs.items() if k != "pad_mask_dict"}
+    cut["pad_mask_dict"] = {k: v[:, -2:] for k, v in obs["pad_mask_dict"].items()}
+    short = {
+        **batch,
+        "observation": cut,
+        "action": batch["action"][:, -2:],
+        "action_pad_mask": batch["action_pad_mask"][:, -2:],
+    }
+    with torch.no_grad():
+        assert torch.equal(net(batch)[0], net(short)[0])
+
+
+def test_plain_encoder_and_mlp_head_build_act_and_read_old_configs():
+    """The ``plain`` encoder (a stride-2 conv a stage, FiLM after each) halves the map at every
+    stage and keeps FiLM's identity start; ``head_mlp`` puts an MLP between readout and action.
+    Checkpoint configs from before either field read as the ResNet and the linear head."""
+    torch.manual_seed(0)
+    enc = EncoderConfig(widths=(8, 16, 16), blocks=(1, 1, 1), groups=4, kind="plain")
+    assert enc.stride == 8 and enc.cells(32) == 16
+    tok = ImageTokenizer(enc, 6, 24, 384, enc.cells(32))
+    assert isinstance(tok.stem, torch.nn.Identity) and len(tok.blocks) == 3
+    x, lang = torch.rand(2, 6, 32, 32), torch.randn(2, 384)
+    assert tok(x, lang).shape == (2, 4 * 4, 24)
+    assert torch.equal(tok(x, lang), tok(x, torch.zeros(2, 384)))  # FiLM starts as identity
+    with torch.no_grad():
+        tok.blocks[0].film.proj.weight.normal_(0, 0.1)
+    assert not torch.equal(tok(x, lang), tok(x, torch.zeros(2, 384)))  # then it reads it
+    with pytest.raises(ValueError, match="kind"):
+        EncoderConfig(kind="vit")
+    cfg = get_config("tiny", head_mlp=16, **{"encoder.kind": "plain"})
+    net = CrossFormerModel(cfg)
+    assert isinstance(net.action_heads["single_arm"], torch.nn.Sequential)
+    batch = example_batch(cfg, "WidowX", batch_size=2)
+    loss, _ = net(batch)
+    loss.backward()
+    assert all(p.grad is not None for p in net.action_heads["single_arm"].parameters())
+    legacy = cfg.to_dict()
+    del legacy["head_mlp"], legacy["encoder"]["kind"]
+    old = CrossFormerConfig.from_dict(legacy)
+    assert old.head_mlp == 0 and old.encoder.kind == "resnet"
+    with pytest.raises(ValueError, match="head_mlp"):
+        get_config("tiny", head_mlp=-1)
+
+
 def test_tiny_model_overfits_a_tiny_dataset():
     """Two embodiments, four fixed samples: the L1 falls to near zero (under 0.05 of the first
     step's by about step 100; 0.028 at 150)."""

@@ -472,12 +472,12 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         )
     conditioning = {"task_conditioning": cfg.task_conditioning}
     train_windows = TrainingWindows(
-        roots, mixture, window=model_cfg.window, seed=cfg.seed, split="train", **conditioning
+        roots, mixture, window=model_cfg.data_window, seed=cfg.seed, split="train", **conditioning
     )
     val_windows = TrainingWindows(
         roots,
         mixture,
-        window=model_cfg.window,
+        window=model_cfg.data_window,
         seed=cfg.seed + 1,
         split="val",
         verify=False,

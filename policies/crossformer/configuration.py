@@ -75,6 +75,12 @@ DEFAULT_EXECUTION = MappingProxyType(
 # and 0.60 with projected ones.
 IMAGE_TOKENS = ("grid", "projected")
 
+# The encoder's body. ``resnet``: the paper's (a stem, stages of residual blocks, GroupNorm after
+# every convolution, FiLM after each block). ``plain``: the conv BC's, one stride-2 3x3
+# convolution a stage (GroupNorm, FiLM, ReLU) and no stem: half the convolutions, and every
+# stage halves the map (docs/LEARNERS.md, "Ablations").
+ENCODER_KINDS = ("resnet", "plain")
+
 
 @dataclass(frozen=True)
 class EncoderConfig:
@@ -94,11 +100,18 @@ class EncoderConfig:
     groups: int = 8  # GroupNorm groups
     tokens: str = "grid"
     projected_channels: int = 16
+    kind: str = "resnet"
 
     # Fields added after checkpoints were shipped, and the value those checkpoints were built with.
-    ADDED: ClassVar[dict[str, Any]] = {"tokens": "grid", "projected_channels": 16}
+    ADDED: ClassVar[dict[str, Any]] = {
+        "tokens": "grid",
+        "projected_channels": 16,
+        "kind": "resnet",
+    }
 
     def __post_init__(self):
+        for name in ("widths", "blocks"):  # ``--set encoder.widths=[32,64]`` reads a JSON list
+            object.__setattr__(self, name, tuple(getattr(self, name)))
         if len(self.widths) != len(self.blocks) or not self.widths:
             raise ValueError(
                 f"EncoderConfig: widths {self.widths} and blocks {self.blocks} must be non-empty "
@@ -109,6 +122,8 @@ class EncoderConfig:
                 raise ValueError(
                     f"EncoderConfig: width {w} is not divisible by groups {self.groups}"
                 )
+        if self.kind not in ENCODER_KINDS:
+            raise ValueError(f"EncoderConfig.kind = {self.kind!r}: one of {ENCODER_KINDS}")
         if self.tokens not in IMAGE_TOKENS:
             raise ValueError(f"EncoderConfig.tokens = {self.tokens!r}: one of {IMAGE_TOKENS}")
         if not isinstance(self.projected_channels, int) or self.projected_channels < 1:
@@ -118,7 +133,10 @@ class EncoderConfig:
 
     @property
     def stride(self) -> int:
-        """Total downsampling: the stem's stride 2 (x2 with the pool), then 2 per later stage."""
+        """Total downsampling: ``resnet``: the stem's stride 2 (x2 with the pool), then 2 per
+        later stage; ``plain``: 2 per stage."""
+        if self.kind == "plain":
+            return 2 ** len(self.widths)
         return 2 * (2 if self.stem_pool else 1) * 2 ** (len(self.widths) - 1)
 
     def cells(self, image_size: int) -> int:
@@ -127,7 +145,7 @@ class EncoderConfig:
 
     @property
     def out_channels(self) -> int:
-        return self.widths[-1] * (4 if self.bottleneck else 1)
+        return self.widths[-1] * (4 if self.bottleneck and self.kind == "resnet" else 1)
 
     def to_dict(self) -> dict[str, Any]:
         return {**asdict(self), "widths": list(self.widths), "blocks": list(self.blocks)}
@@ -158,7 +176,9 @@ class CrossFormerConfig(PolicyConfig):
     arms pay for them in encoder passes and context. ``stack`` gives an image encoder
     (``VIEWS``' encoder names) the last k frames of each timestep stacked on its channels, so a
     head with a window of 1 still sees motion at one encoder pass a sample (the conv BC's
-    history); its timesteps stay the paper's token groups. ``execution`` maps each head to
+    history); its timesteps stay the paper's token groups. ``head_mlp`` > 0 maps each readout
+    token to its action through an MLP of two hidden layers that wide (the conv BC's head;
+    0: a linear map, as the paper's L1 heads). ``execution`` maps each head to
     ``ChunkExecutor`` arguments.
     """
 
@@ -179,6 +199,7 @@ class CrossFormerConfig(PolicyConfig):
     readout_steps: dict[str, int] = field(default_factory=dict)
     head_window: dict[str, int] = field(default_factory=dict)
     stack: dict[str, int] = field(default_factory=dict)
+    head_mlp: int = 0
     execution: dict[str, dict[str, Any]] = field(
         default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
     )
@@ -197,8 +218,10 @@ class CrossFormerConfig(PolicyConfig):
                 self.image_size,
                 f"not a multiple of the encoder's stride {self.encoder.stride}",
             )
-        if not isinstance(self.proprio_hidden, int) or self.proprio_hidden < 0:
-            bad("proprio_hidden", self.proprio_hidden, "must be an integer >= 0")
+        for name in ("proprio_hidden", "head_mlp"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < 0:
+                bad(name, v, "must be an integer >= 0")
         unknown = [h for h in self.heads if h not in spec.HEADS]
         if unknown or not self.heads:
             bad("heads", self.heads, f"must be a non-empty subset of {tuple(spec.HEADS)}")
@@ -216,7 +239,7 @@ class CrossFormerConfig(PolicyConfig):
         check_execution("CrossFormerConfig", self.heads, self.execution)
 
     # Fields added after checkpoints were shipped, and the value those checkpoints were built with.
-    ADDED: ClassVar[dict[str, Any]] = {"head_window": {}, "stack": {}}
+    ADDED: ClassVar[dict[str, Any]] = {"head_window": {}, "stack": {}, "head_mlp": 0}
 
     def stack_of(self, encoder: str) -> int:
         """How many frames ``encoder`` reads stacked at each timestep."""
@@ -229,6 +252,18 @@ class CrossFormerConfig(PolicyConfig):
     def readouts_of(self, head: str) -> int:
         """How many (final) timesteps carry ``head``'s readouts."""
         return self.readout_steps.get(head, self.window_of(head))
+
+    @property
+    def data_window(self) -> int:
+        """The timesteps the heads read, their stacked frames included: a single-arm ``cpu``
+        model reads 2 of the window's 5, so the loader builds and augments 2 frames a sample."""
+
+        def frames(head: str) -> int:
+            views = spec.head_inputs((head,))[0]
+            stack = max((self.stack_of(VIEWS[v].encoder) for v in views), default=1)
+            return self.window_of(head) + stack - 1
+
+        return min(self.window, max(frames(h) for h in self.heads))
 
     @property
     def tokens_per_image(self) -> int:

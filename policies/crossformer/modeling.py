@@ -29,6 +29,7 @@ from crossformer_bench.policies.crossformer.tokenizers import (
     ProprioTokenizer,
 )
 from crossformer_bench.policies.losses import HEAD_NAMES, batch_heads, masked_l1
+from crossformer_bench.policies.torch_utils import layer_norm_mlp
 
 
 class Block(nn.Module):
@@ -54,6 +55,14 @@ class Block(nn.Module):
         )
         x = x + self.drop(self.out(h.transpose(1, 2).reshape(b, n, d)))
         return x + self.drop(self.mlp(self.norm2(x)))
+
+
+def action_head(c: CrossFormerConfig, head: str) -> nn.Module:
+    """A readout token -> its action: linear, or an MLP where ``c.head_mlp`` is set."""
+    n = spec.HEADS[head].action_dim
+    if c.head_mlp:
+        return layer_norm_mlp(c.token_dim, n, c.head_mlp, 2, c.dropout, nn.GELU)
+    return nn.Linear(c.token_dim, n)
 
 
 def image_floats(x: torch.Tensor) -> torch.Tensor:
@@ -104,9 +113,7 @@ class CrossFormerModel(nn.Module):
             Block(d, c.attention_heads, c.mlp_dim, c.dropout) for _ in range(c.layers)
         )
         self.norm = nn.LayerNorm(d)
-        self.action_heads = nn.ModuleDict(
-            {h: nn.Linear(d, spec.HEADS[h].action_dim) for h in c.heads}
-        )
+        self.action_heads = nn.ModuleDict({h: action_head(c, h) for h in c.heads})
 
     # -- tokens -------------------------------------------------------------------------------
     def active(self, batch: dict, all_groups: bool) -> tuple[list[str], list[str]]:

@@ -1,5 +1,5 @@
-"""Modality tokenizers: a ResNet-style image encoder (FiLM on language where the view takes it),
-proprio scalars as tokens, and the language embedding as a task token."""
+"""Modality tokenizers: a conv image encoder (ResNet-style or plain; FiLM on language where the
+view takes it), proprio scalars as tokens, and the language embedding as a task token."""
 
 from __future__ import annotations
 
@@ -65,6 +65,22 @@ class ResidualBlock(nn.Module):
         return self.film(h, cond) if self.film is not None else h
 
 
+class PlainStage(nn.Module):
+    """A stride-2 3x3 convolution, GroupNorm, FiLM (when ``cond_dim`` is given), ReLU: a stage of
+    the ``plain`` encoder."""
+
+    def __init__(self, c_in: int, c_out: int, groups: int, cond_dim: int | None):
+        super().__init__()
+        self.conv = nn.Conv2d(c_in, c_out, 3, 2, 1)
+        self.norm = nn.GroupNorm(groups, c_out)
+        self.film = FiLM(cond_dim, c_out) if cond_dim else None
+        self.out_channels = c_out
+
+    def forward(self, x: torch.Tensor, cond: torch.Tensor | None) -> torch.Tensor:
+        h = self.norm(self.conv(x))
+        return F.relu(self.film(h, cond) if self.film is not None else h)
+
+
 class ImageTokenizer(nn.Module):
     """Images (N, C, H, W) in [0, 1] -> tokens (N, (H/s)*(W/s), token_dim).
 
@@ -84,21 +100,35 @@ class ImageTokenizer(nn.Module):
         cells: int | None = None,
     ):
         super().__init__()
-        self.stem = nn.Sequential(
-            nn.Conv2d(
-                in_channels, cfg.stem_width, cfg.stem_kernel, 2, cfg.stem_kernel // 2, bias=False
-            ),
-            nn.GroupNorm(cfg.groups, cfg.stem_width),
-            nn.ReLU(),
-            *([nn.MaxPool2d(3, 2, 1)] if cfg.stem_pool else []),
-        )
-        blocks, c = [], cfg.stem_width
-        for stage, (width, n) in enumerate(zip(cfg.widths, cfg.blocks, strict=True)):
-            for i in range(n):
-                stride = 2 if stage > 0 and i == 0 else 1
-                block = ResidualBlock(c, width, stride, cfg.bottleneck, cfg.groups, cond_dim)
-                blocks.append(block)
-                c = block.out_channels
+        if cfg.kind == "plain":
+            self.stem = nn.Identity()
+            widths = (in_channels, *cfg.widths)
+            blocks = [
+                PlainStage(widths[i], widths[i + 1], cfg.groups, cond_dim)
+                for i in range(len(cfg.widths))
+            ]
+            c = cfg.widths[-1]
+        else:
+            self.stem = nn.Sequential(
+                nn.Conv2d(
+                    in_channels,
+                    cfg.stem_width,
+                    cfg.stem_kernel,
+                    2,
+                    cfg.stem_kernel // 2,
+                    bias=False,
+                ),
+                nn.GroupNorm(cfg.groups, cfg.stem_width),
+                nn.ReLU(),
+                *([nn.MaxPool2d(3, 2, 1)] if cfg.stem_pool else []),
+            )
+            blocks, c = [], cfg.stem_width
+            for stage, (width, n) in enumerate(zip(cfg.widths, cfg.blocks, strict=True)):
+                for i in range(n):
+                    stride = 2 if stage > 0 and i == 0 else 1
+                    block = ResidualBlock(c, width, stride, cfg.bottleneck, cfg.groups, cond_dim)
+                    blocks.append(block)
+                    c = block.out_channels
         self.blocks = nn.ModuleList(blocks)
         self.projected = cfg.tokens == "projected"
         if self.projected:
