@@ -77,11 +77,15 @@ def find_floor(
     return None
 
 
-def _floor(key: tuple, kernel, make_sample: Callable[[], torch.Tensor], floors) -> int | None:
+def _floor(key: tuple, make_probe: Callable[[torch.Generator], tuple], floors) -> int | None:
+    """The cached floor of ``key``; ``make_probe(generator)`` gives a kernel of the key's shape
+    with random parameters and a sample to probe it on. Not the calling layer's parameters: the
+    floor is cached for every layer of the shape, and a layer's own values can hide the kernel
+    switch (a zero-initialised FiLM projection gives the bias at any count)."""
     key = (*key, torch.get_num_threads())
     if key not in _FLOORS:
-        generator = torch.Generator().manual_seed(0)
-        floor = _FLOORS[key] = find_floor(kernel, make_sample(generator), floors)
+        kernel, sample = make_probe(torch.Generator().manual_seed(0))
+        floor = _FLOORS[key] = find_floor(kernel, sample, floors)
         if floor is None:
             warnings.warn(
                 f"this CPU's kernel for {key[:-1]} gives rows other bits at every probed count up "
@@ -119,13 +123,18 @@ class BatchInvariantLinear(nn.Linear):
         if x.device.type != "cpu":
             return kernel(x)
         key = ("linear", tuple(weight.shape), bias is not None, x.dtype)
-        floor = _floor(
-            key,
-            kernel,
-            lambda g: torch.randn(ROW_PROBE, x.shape[1], generator=g).to(x.dtype),
-            ROW_FLOORS,
-        )
-        return _padded(kernel, x, floor)
+
+        def probe(g):
+            w = torch.randn(weight.shape, generator=g).to(weight.dtype) / weight.shape[1] ** 0.5
+            b = (
+                torch.randn(weight.shape[0], generator=g).to(weight.dtype)
+                if bias is not None
+                else None
+            )
+            rows = torch.randn(ROW_PROBE, x.shape[1], generator=g).to(x.dtype)
+            return (lambda r: F.linear(r, w, b)), rows
+
+        return _padded(kernel, x, _floor(key, probe, ROW_FLOORS))
 
 
 class BatchInvariantConv2d(nn.Conv2d):
@@ -154,13 +163,15 @@ class BatchInvariantConv2d(nn.Conv2d):
             return super().forward(x)
         shape = tuple(x.shape[1:])
         key = ("conv2d", tuple(self.weight.shape), self.stride, self.padding, shape, x.dtype)
-        floor = _floor(
-            key,
-            super().forward,
-            lambda g: torch.randn(IMAGE_PROBE, *shape, generator=g).to(x.dtype),
-            IMAGE_FLOORS,
-        )
-        return _padded(super().forward, x, floor)
+
+        def probe(g):
+            w = torch.randn(self.weight.shape, generator=g).to(self.weight.dtype)
+            b = None if self.bias is None else torch.randn(self.out_channels, generator=g)
+            b = None if b is None else b.to(self.weight.dtype)
+            images = torch.randn(IMAGE_PROBE, *shape, generator=g).to(x.dtype)
+            return (lambda v: self._conv_forward(v, w, b)), images
+
+        return _padded(super().forward, x, _floor(key, probe, IMAGE_FLOORS))
 
 
 def make_batch_invariant(model: nn.Module) -> nn.Module:

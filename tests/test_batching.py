@@ -495,6 +495,31 @@ def test_the_row_floor_is_found_for_the_kernel_this_cpu_has(below, floor, one_th
             assert not torch.equal(bi.F.linear(x[:1], layer.weight, layer.bias), ref[:1])
 
 
+def test_a_zero_layer_met_first_does_not_set_the_floor_of_its_shape(one_thread, monkeypatch):
+    """A floor is cached per shape and probed with random parameters: a zero-initialised layer
+    (a FiLM projection) gives the bias at any count, and had it set the floor of its shape to 1,
+    every later layer of that shape would take the few-row kernel alone (found on this CPU: a
+    CrossFormer test's FiLM layer broke the conv BC's batch invariance after it)."""
+    import torch
+
+    from crossformer_bench.policies import batch_invariance as bi
+
+    monkeypatch.setattr(bi, "_FLOORS", {})
+    monkeypatch.setattr(bi.F, "linear", _switching_linear(8))
+    zero = torch.nn.Linear(48, 16)
+    torch.nn.init.zeros_(zero.weight)
+    torch.nn.init.zeros_(zero.bias)
+    torch.manual_seed(0)
+    layers = bi.make_batch_invariant(torch.nn.Sequential(zero, torch.nn.Linear(48, 16)))
+    x = torch.randn(80, 48)
+    with torch.no_grad():
+        layers[0](x[:1])
+        assert list(bi._FLOORS.values()) == [8]
+        ref = layers[1](x)
+        for rows in (1, 2, 3, 7, 9):
+            assert torch.equal(layers[1](x[:rows]), ref[:rows]), rows
+
+
 def _no_warning():
     import contextlib
     import warnings
