@@ -5,8 +5,8 @@ missing, and building a named config with overrides. Errors name the config clas
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import asdict, fields, is_dataclass, replace
-from typing import Any, ClassVar
+from dataclasses import asdict, field, fields, is_dataclass, replace
+from typing import Any, ClassVar, NoReturn
 
 from crossformer_bench import spec
 
@@ -40,6 +40,11 @@ def check_execution(owner: str, heads: tuple[str, ...], execution: dict[str, Any
         ex = e["execute"]
         if ex is not None and not (isinstance(ex, int) and 1 <= ex <= spec.HEADS[h].chunk):
             bad(e, f"execute must be None or 1..{spec.HEADS[h].chunk} for {h}")
+
+
+def execution_field(defaults: Mapping[str, Mapping[str, Any]]) -> Any:
+    """A config field defaulting to a fresh copy of ``defaults``, each head's executor arguments."""
+    return field(default_factory=lambda: {h: dict(e) for h, e in defaults.items()})
 
 
 def parse_execution(text: str) -> dict[str, dict[str, Any]]:
@@ -119,19 +124,47 @@ def named_config(configs: Mapping[str, Callable[[], Any]], what: str, name: str,
 
 
 class PolicyConfig:
-    """The base of each learned policy's typed config (a frozen dataclass): its JSON round trip
-    (a checkpoint's ``config.json``) and its named sizes, declared once here.
+    """The base of each learned policy's typed config (a frozen dataclass): the checks every
+    policy's config shares, its JSON round trip (a checkpoint's ``config.json``) and its named
+    sizes, declared once here.
 
     A subclass sets ``WHAT`` (its name in errors), ``TUPLES`` (tuple fields, lists in JSON),
-    ``NESTED`` (sub-config fields and their class, rebuilt by ``from_dict(d, owner)``) and
+    ``NESTED`` (sub-config fields and their class, rebuilt by ``from_dict(d, owner)``),
     ``ADDED`` (fields added after checkpoints were shipped, with the value those were built
-    with); its ``__post_init__`` runs the checks it needs (``check_sizes``, ``check_execution``).
+    with), and for the shared checks ``SIZES`` (positive integer fields), ``ALLOWED_HEADS``
+    (``heads`` is a non-empty subset of them) and ``ATTENTION`` (a width field that
+    ``attention_heads`` must divide). The checks run in ``__post_init__`` (a field's image
+    encoder, if it has one, must divide ``image_size``; every head has its execution); a
+    subclass's own ``__post_init__`` calls this one first, then ``invalid`` for its own fields.
     """
 
     WHAT: ClassVar[str] = ""
     TUPLES: ClassVar[tuple[str, ...]] = ("heads",)
     NESTED: ClassVar[dict[str, Any]] = {}
     ADDED: ClassVar[dict[str, Any]] = {}
+    SIZES: ClassVar[tuple[str, ...]] = ("image_size", "window")
+    ALLOWED_HEADS: ClassVar[tuple[str, ...]] = tuple(spec.HEADS)
+    ATTENTION: ClassVar[str | None] = None
+
+    def invalid(self, name: str, why: str) -> NoReturn:
+        """Raise the error of a bad field: the config class, the field, its value and why."""
+        raise ValueError(f"{type(self).__name__}.{name} = {getattr(self, name)!r}: {why}")
+
+    def __post_init__(self):
+        for name in self.TUPLES:  # ``--set heads=["nav"]`` and config.json give JSON lists
+            object.__setattr__(self, name, tuple(getattr(self, name)))
+        check_sizes(self, self.SIZES)
+        allowed = self.ALLOWED_HEADS
+        if not self.heads or any(h not in allowed for h in self.heads):
+            if len(allowed) == 1:
+                self.invalid("heads", f"the {self.WHAT} policy has the {allowed[0]} head only")
+            self.invalid("heads", f"must be a non-empty subset of {allowed}")
+        if self.ATTENTION and getattr(self, self.ATTENTION) % self.attention_heads:
+            self.invalid(self.ATTENTION, f"not divisible by {self.attention_heads} heads")
+        encoder = getattr(self, "encoder", None)
+        if encoder is not None and self.image_size % encoder.stride:
+            self.invalid("image_size", f"not a multiple of the encoder's stride {encoder.stride}")
+        check_execution(type(self).__name__, self.heads, self.execution)
 
     def to_dict(self) -> dict[str, Any]:
         """The config as JSON-ready values: tuples as lists, sub-configs as their dicts."""

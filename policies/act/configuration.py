@@ -11,12 +11,8 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from crossformer_bench.policies.config_checks import (
-    PolicyConfig,
-    check_execution,
-    check_sizes,
-)
-from crossformer_bench.policies.crossformer.configuration import EncoderConfig
+from crossformer_bench.policies.config_checks import PolicyConfig, execution_field
+from crossformer_bench.policies.crossformer.configuration import TINY_ENCODER, EncoderConfig
 
 HEADS = ("bimanual",)
 DEFAULT_EXECUTION = MappingProxyType({"bimanual": {"mode": "ensemble", "execute": None}})
@@ -32,6 +28,19 @@ class ACTConfig(PolicyConfig):
 
     WHAT = "ACT"
     NESTED = {"encoder": EncoderConfig}
+    SIZES = (
+        "image_size",
+        "window",
+        "hidden",
+        "attention_heads",
+        "mlp_dim",
+        "encoder_layers",
+        "decoder_layers",
+        "cvae_layers",
+        "latent_dim",
+    )
+    ALLOWED_HEADS = HEADS
+    ATTENTION = "hidden"
 
     name: str = "cpu"
     image_size: int = 64
@@ -47,41 +56,14 @@ class ACTConfig(PolicyConfig):
     dropout: float = 0.1
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     heads: tuple[str, ...] = HEADS
-    execution: dict[str, dict[str, Any]] = field(
-        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
-    )
+    execution: dict[str, dict[str, Any]] = execution_field(DEFAULT_EXECUTION)
 
     def __post_init__(self):
-        def bad(name, value, why):
-            raise ValueError(f"ACTConfig.{name} = {value!r}: {why}")
-
-        check_sizes(
-            self,
-            (
-                "image_size",
-                "window",
-                "hidden",
-                "attention_heads",
-                "mlp_dim",
-                "encoder_layers",
-                "decoder_layers",
-                "cvae_layers",
-                "latent_dim",
-            ),
-        )
+        super().__post_init__()
         if self.window != 1:
-            bad("window", self.window, "ACT reads the current frame only: 1")
-        if self.hidden % self.attention_heads:
-            bad("hidden", self.hidden, f"not divisible by {self.attention_heads} heads")
-        if self.image_size % self.encoder.stride:
-            bad(
-                "image_size", self.image_size, f"not a multiple of the stride {self.encoder.stride}"
-            )
+            self.invalid("window", "ACT reads the current frame only: 1")
         if not self.kl_weight >= 0.0:
-            bad("kl_weight", self.kl_weight, "must be >= 0")
-        if tuple(self.heads) != HEADS:
-            bad("heads", self.heads, f"ACT has the bimanual head only: {HEADS}")
-        check_execution("ACTConfig", self.heads, self.execution)
+            self.invalid("kl_weight", "must be >= 0")
 
     @property
     def tokens_per_image(self) -> int:
@@ -101,7 +83,7 @@ CONFIGS = MappingProxyType(
             decoder_layers=1,
             cvae_layers=1,
             latent_dim=8,
-            encoder=EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4),
+            encoder=TINY_ENCODER,
         ),
     }
 )

@@ -15,11 +15,7 @@ from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
-from crossformer_bench.policies.config_checks import (
-    PolicyConfig,
-    check_execution,
-    check_sizes,
-)
+from crossformer_bench.policies.config_checks import PolicyConfig, execution_field
 
 # The heads of embodiments with at least one camera: what a conv policy can control.
 CAMERA_HEADS = tuple(
@@ -58,6 +54,17 @@ class ConvBCConfig(PolicyConfig):
 
     WHAT = "ConvBC"
     TUPLES = ("heads", "widths")
+    SIZES = (
+        "image_size",
+        "window",
+        "groups",
+        "view_dim",
+        "film_dim",
+        "proprio_dim",
+        "hidden",
+        "mlp_layers",
+    )
+    ALLOWED_HEADS = CAMERA_HEADS
     ADDED = {"chunks": {}}  # added after the first checkpoints: the heads' own chunks
 
     name: str = "cpu"
@@ -75,30 +82,19 @@ class ConvBCConfig(PolicyConfig):
     # Steps a head predicts, where fewer than its chunk (``spec.HEADS``): ALOHA's temporal
     # ensemble then averages the last ``chunks[h]`` predictions of a step, not the last 100.
     chunks: dict[str, int] = field(default_factory=dict)
-    execution: dict[str, dict[str, Any]] = field(
-        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
-    )
+    execution: dict[str, dict[str, Any]] = execution_field(DEFAULT_EXECUTION)
 
     def __post_init__(self):
-        def bad(name, value, why):
-            raise ValueError(f"ConvBCConfig.{name} = {value!r}: {why}")
-
-        for name in ("widths", "heads"):  # ``--set widths=[16,32]`` reads a JSON list
-            object.__setattr__(self, name, tuple(getattr(self, name)))
-        sizes = ("image_size", "window", "groups", "view_dim", "film_dim", "proprio_dim")
-        check_sizes(self, (*sizes, "hidden", "mlp_layers"))
+        super().__post_init__()
         if not self.widths or any(not isinstance(w, int) or w < 1 for w in self.widths):
-            bad("widths", self.widths, "must be a non-empty tuple of positive integers")
+            self.invalid("widths", "must be a non-empty tuple of positive integers")
         if any(w % self.groups for w in self.widths):
-            bad("groups", self.groups, f"must divide every width of {self.widths}")
+            self.invalid("groups", f"must divide every width of {self.widths}")
         if self.image_size % 2 ** len(self.widths):
-            bad("image_size", self.image_size, f"not a multiple of 2**{len(self.widths)}")
-        if not self.heads or any(h not in CAMERA_HEADS for h in self.heads):
-            bad("heads", self.heads, f"must be a non-empty subset of {CAMERA_HEADS}")
+            self.invalid("image_size", f"not a multiple of 2**{len(self.widths)}")
         for h, n in self.chunks.items():
             if h not in self.heads or not isinstance(n, int) or not 1 <= n <= spec.HEADS[h].chunk:
-                bad("chunks", self.chunks, f"a head of {self.heads} to 1..its chunk")
-        check_execution("ConvBCConfig", self.heads, self.execution)
+                self.invalid("chunks", f"a head of {self.heads} to 1..its chunk")
 
     def chunk(self, head: str) -> int:
         """The steps ``head`` predicts."""

@@ -12,11 +12,7 @@ from types import MappingProxyType
 from typing import Any, ClassVar
 
 from crossformer_bench import spec
-from crossformer_bench.policies.config_checks import (
-    PolicyConfig,
-    check_execution,
-    check_sizes,
-)
+from crossformer_bench.policies.config_checks import PolicyConfig, execution_field
 
 
 # The observation views and the image encoder each one goes through (the paper's four encoders:
@@ -162,6 +158,10 @@ class EncoderConfig:
         return cls(**{**d, "widths": tuple(d["widths"]), "blocks": tuple(d["blocks"])})
 
 
+# The encoder of every policy's ``tiny`` config (tests): builds and steps in milliseconds.
+TINY_ENCODER = EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4)
+
+
 @dataclass(frozen=True)
 class CrossFormerConfig(PolicyConfig):
     """The architecture: image size and window, encoders, transformer, heads and their execution.
@@ -184,6 +184,8 @@ class CrossFormerConfig(PolicyConfig):
 
     WHAT = "CrossFormer"
     NESTED = {"encoder": EncoderConfig}
+    SIZES = ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim")
+    ATTENTION = "token_dim"
 
     name: str = "cpu"
     image_size: int = 64
@@ -200,43 +202,25 @@ class CrossFormerConfig(PolicyConfig):
     head_window: dict[str, int] = field(default_factory=dict)
     stack: dict[str, int] = field(default_factory=dict)
     head_mlp: int = 0
-    execution: dict[str, dict[str, Any]] = field(
-        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
-    )
+    execution: dict[str, dict[str, Any]] = execution_field(DEFAULT_EXECUTION)
 
     def __post_init__(self):
-        def bad(name, value, why):
-            raise ValueError(f"CrossFormerConfig.{name} = {value!r}: {why}")
-
-        sizes = ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim")
-        check_sizes(self, sizes)
-        if self.token_dim % self.attention_heads:
-            bad("token_dim", self.token_dim, f"not divisible by {self.attention_heads} heads")
-        if self.image_size % self.encoder.stride:
-            bad(
-                "image_size",
-                self.image_size,
-                f"not a multiple of the encoder's stride {self.encoder.stride}",
-            )
+        super().__post_init__()
         for name in ("proprio_hidden", "head_mlp"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-                bad(name, v, "must be an integer >= 0")
-        unknown = [h for h in self.heads if h not in spec.HEADS]
-        if unknown or not self.heads:
-            bad("heads", self.heads, f"must be a non-empty subset of {tuple(spec.HEADS)}")
+                self.invalid(name, "must be an integer >= 0")
         encoders = {v.encoder for v in VIEWS.values()}
         for e, k in self.stack.items():
             if e not in encoders or not isinstance(k, int) or not 1 <= k <= self.window:
-                bad("stack", self.stack, f"{e!r}: an encoder of {sorted(encoders)}, 1..window")
+                self.invalid("stack", f"{e!r}: an encoder of {sorted(encoders)}, 1..window")
         # Entries of heads the model lacks are allowed (a named config narrowed by ``heads``).
         for h, k in self.head_window.items():
             if h not in spec.HEADS or not isinstance(k, int) or not 1 <= k <= self.window:
-                bad("head_window", self.head_window, f"{h!r}: a head, 1..window")
+                self.invalid("head_window", f"{h!r}: a head, 1..window")
         for h, k in self.readout_steps.items():
             if h not in spec.HEADS or not isinstance(k, int) or not 1 <= k <= self.window_of(h):
-                bad("readout_steps", self.readout_steps, f"{h!r}: a head, 1..its window")
-        check_execution("CrossFormerConfig", self.heads, self.execution)
+                self.invalid("readout_steps", f"{h!r}: a head, 1..its window")
 
     # Fields added after checkpoints were shipped, and the value those checkpoints were built with.
     ADDED: ClassVar[dict[str, Any]] = {"head_window": {}, "stack": {}, "head_mlp": 0}
@@ -325,7 +309,7 @@ def _tiny() -> CrossFormerConfig:
         layers=2,
         attention_heads=2,
         mlp_dim=64,
-        encoder=EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4),
+        encoder=TINY_ENCODER,
     )
 
 

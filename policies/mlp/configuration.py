@@ -7,12 +7,12 @@ kind of small policy the headroom issue calibrated the Go1 row with (a 0.56M MLP
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench import spec
-from crossformer_bench.policies.config_checks import PolicyConfig, check_execution, check_sizes
+from crossformer_bench.policies.config_checks import PolicyConfig, execution_field
 
 
 def proprio_key(head: str) -> str:
@@ -41,6 +41,8 @@ class MLPConfig(PolicyConfig):
     the envs at it; the model reads no image)."""
 
     WHAT = "MLP"
+    SIZES = ("image_size", "window", "width", "layers")
+    ALLOWED_HEADS = PROPRIO_HEADS
 
     name: str = "cpu"
     image_size: int = 64
@@ -49,18 +51,7 @@ class MLPConfig(PolicyConfig):
     layers: int = 3
     dropout: float = 0.0
     heads: tuple[str, ...] = PROPRIO_HEADS
-    execution: dict[str, dict[str, Any]] = field(
-        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
-    )
-
-    def __post_init__(self):
-        def bad(name, value, why):
-            raise ValueError(f"MLPConfig.{name} = {value!r}: {why}")
-
-        check_sizes(self, ("image_size", "window", "width", "layers"))
-        if not self.heads or any(h not in PROPRIO_HEADS for h in self.heads):
-            bad("heads", self.heads, f"must be a non-empty subset of {PROPRIO_HEADS}")
-        check_execution("MLPConfig", self.heads, self.execution)
+    execution: dict[str, dict[str, Any]] = execution_field(DEFAULT_EXECUTION)
 
 
 CONFIGS = MappingProxyType(

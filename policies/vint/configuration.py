@@ -13,12 +13,8 @@ from types import MappingProxyType
 from typing import Any
 
 from crossformer_bench.data.windows import FUTURE_HORIZON
-from crossformer_bench.policies.config_checks import (
-    PolicyConfig,
-    check_execution,
-    check_sizes,
-)
-from crossformer_bench.policies.crossformer.configuration import EncoderConfig
+from crossformer_bench.policies.config_checks import PolicyConfig, execution_field
+from crossformer_bench.policies.crossformer.configuration import TINY_ENCODER, EncoderConfig
 
 HEADS = ("nav",)
 DEFAULT_EXECUTION = MappingProxyType({"nav": {"mode": "receding", "execute": 1}})
@@ -31,6 +27,17 @@ class ViNTConfig(PolicyConfig):
 
     WHAT = "ViNT"
     NESTED = {"encoder": EncoderConfig}
+    SIZES = (
+        "image_size",
+        "window",
+        "token_dim",
+        "layers",
+        "attention_heads",
+        "mlp_dim",
+        "max_distance",
+    )
+    ALLOWED_HEADS = HEADS
+    ATTENTION = "token_dim"
 
     name: str = "cpu"
     image_size: int = 64
@@ -44,29 +51,12 @@ class ViNTConfig(PolicyConfig):
     max_distance: int = FUTURE_HORIZON
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     heads: tuple[str, ...] = HEADS
-    execution: dict[str, dict[str, Any]] = field(
-        default_factory=lambda: {h: dict(e) for h, e in DEFAULT_EXECUTION.items()}
-    )
+    execution: dict[str, dict[str, Any]] = execution_field(DEFAULT_EXECUTION)
 
     def __post_init__(self):
-        def bad(name, value, why):
-            raise ValueError(f"ViNTConfig.{name} = {value!r}: {why}")
-
-        sizes = ("image_size", "window", "token_dim", "layers", "attention_heads", "mlp_dim")
-        check_sizes(self, sizes)
-        if self.token_dim % self.attention_heads:
-            bad("token_dim", self.token_dim, f"not divisible by {self.attention_heads} heads")
-        if self.image_size % self.encoder.stride:
-            bad(
-                "image_size", self.image_size, f"not a multiple of the stride {self.encoder.stride}"
-            )
+        super().__post_init__()
         if not self.distance_weight >= 0.0:
-            bad("distance_weight", self.distance_weight, "must be >= 0")
-        if not isinstance(self.max_distance, int) or self.max_distance < 1:
-            bad("max_distance", self.max_distance, "must be a positive integer")
-        if tuple(self.heads) != HEADS:
-            bad("heads", self.heads, f"the ViNT-like policy has the nav head only: {HEADS}")
-        check_execution("ViNTConfig", self.heads, self.execution)
+            self.invalid("distance_weight", "must be >= 0")
 
 
 CONFIGS = MappingProxyType(
@@ -80,7 +70,7 @@ CONFIGS = MappingProxyType(
             layers=1,
             attention_heads=2,
             mlp_dim=64,
-            encoder=EncoderConfig(widths=(8, 16), blocks=(1, 1), stem_width=8, groups=4),
+            encoder=TINY_ENCODER,
         ),
     }
 )
