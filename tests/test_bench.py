@@ -16,6 +16,10 @@ BENCH = Path(__file__).parents[1] / "bench"
 CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
 # Each script's tiny arguments ("{data}" is a tiny mixture folder) and a line its output has.
 TINY = {
+    "action_errors.py": (
+        ["--data", "{data}", "--windows", "8", "crossformer={data}/ckpt/best"],
+        "chunk steps",
+    ),
     "env_speed.py": (["--steps", "2", "--size", "16", CARROT, "CrossFormer/Go1-Walk-v0"], "Go1"),
     "eval_scaling.py": (
         ["--workers", "1", "--trials", "1", "--image-size", "16", CARROT],
