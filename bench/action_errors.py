@@ -9,7 +9,9 @@ and the MSE of each chunk step over all dimensions.
 Why: one validation MSE averages the dimensions, and on the WidowX data the three rotations
 (which the expert's noise alone moves) hold about 0.8-1.0 each whatever the model; a model 2x
 worse on x, y and the gripper, the dimensions a grasp needs, is then only 10% worse overall
-(docs/LEARNERS.md, "Ablations").
+(docs/LEARNERS.md, "Ablations"). The trainer logs the first action's figures at every validation
+(``dim/<head>/<name>`` in ``metrics.csv``); this script scores finished checkpoints on more
+windows, and the chunk's later steps too.
 """
 
 from __future__ import annotations
@@ -25,8 +27,6 @@ from crossformer_bench.data.windows import TrainingWindows, collate_windows
 from crossformer_bench.policies import POLICIES
 from crossformer_bench.training.batching import to_model_batch
 from crossformer_bench.training.trainer import mixture_roots
-
-ACTION_NAMES = {"single_arm": ("x", "y", "z", "roll", "pitch", "yaw", "grip")}
 
 
 def errors(policy: str, checkpoint: str, data: str, dataset: str, n: int, batch: int = 64):
@@ -71,7 +71,7 @@ def main() -> None:
     args = p.parse_args()
     torch.set_num_threads(1)
     head = DATASETS[args.dataset].head
-    names = ACTION_NAMES.get(head) or tuple(str(i) for i in range(spec.HEADS[head].action_dim))
+    names = [n[:6] for n in spec.HEADS[head].action_names]
     print(f"{'checkpoint':48s} first action: " + " ".join(f"{n:>6s}" for n in names))
     for item in args.checkpoints:
         policy, sep, path = item.partition("=")

@@ -33,22 +33,55 @@ LANGUAGE_INSTRUCTION = "language_instruction"
 
 @dataclass(frozen=True)
 class HeadSpec:
-    """One action head: its action type, dimension and chunk size (number of readout tokens)."""
+    """One action head: its action type, dimension, chunk size (number of readout tokens) and
+    the name of each action dimension (datasets' exports, per-dimension validation metrics)."""
 
     name: str
     action: str
     action_dim: int
     chunk: int
+    action_names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        if len(self.action_names) != self.action_dim:
+            raise ValueError(
+                f"head {self.name}: {len(self.action_names)} action names, {self.action_dim} dims"
+            )
+
+
+_ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
 
 
 HEADS: MappingProxyType[str, HeadSpec] = MappingProxyType(
     {
         h.name: h
         for h in (
-            HeadSpec("single_arm", "delta end-effector xyz, delta rpy, gripper", 7, 4),
-            HeadSpec("nav", "2-D waypoint relative to the robot", 2, 4),
-            HeadSpec("bimanual", "absolute joint positions, 2 x (6 + gripper)", 14, 100),
-            HeadSpec("quadruped", "joint position targets", 12, 1),
+            HeadSpec(
+                "single_arm",
+                "delta end-effector xyz, delta rpy, gripper",
+                7,
+                4,
+                ("x", "y", "z", "roll", "pitch", "yaw", "gripper"),
+            ),
+            HeadSpec("nav", "2-D waypoint relative to the robot", 2, 4, ("x", "y")),
+            HeadSpec(
+                "bimanual",
+                "absolute joint positions, 2 x (6 + gripper)",
+                14,
+                100,
+                tuple(f"{s}_{j}" for s in ("left", "right") for j in (*_ARM_JOINTS, "gripper")),
+            ),
+            HeadSpec(
+                "quadruped",
+                "joint position targets",
+                12,
+                1,
+                tuple(
+                    f"{leg}_{j}"
+                    for leg in ("FR", "FL", "RR", "RL")
+                    for j in ("hip", "thigh", "calf")
+                ),
+            ),
         )
     }
 )

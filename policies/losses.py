@@ -48,3 +48,25 @@ def masked_l1(preds: dict[str, torch.Tensor], batch: dict) -> tuple[torch.Tensor
         metrics[f"mse/{head}"] = float(((err**2) * mask).sum().detach() / n)
     metrics["loss"] = float(loss.detach())
     return loss, metrics
+
+
+def first_action_mse(preds: dict[str, torch.Tensor], batch: dict) -> dict[str, float]:
+    """The normalised MSE of each head's first chunk action, per action dimension
+    (``dim/<head>/<name>``, names from ``spec.HEADS``): one MSE over all dimensions hides which
+    ones a model gets wrong (on WidowX the rotations, moved by the expert's noise alone, hold
+    0.8-1.0 for every model, so a model worse on x, y and the gripper looks only a little worse)."""
+    action, pad = batch["action"].float(), batch["action_pad_mask"].bool()
+    head_mask = batch["head_mask"].bool()
+    out: dict[str, float] = {}
+    for head, pred in preds.items():
+        rows = head_mask[:, HEAD_NAMES.index(head)]
+        if not rows.any():
+            continue
+        h = spec.HEADS[head]
+        err = pred[rows, -1, 0, : h.action_dim] - action[rows, -1, 0, : h.action_dim]
+        mask = pad[rows, -1, 0, : h.action_dim].float()
+        sums, counts = ((err**2) * mask).sum(0), mask.sum(0)
+        for i, name in enumerate(h.action_names):
+            if counts[i] > 0:
+                out[f"dim/{head}/{name}"] = float(sums[i] / counts[i])
+    return out

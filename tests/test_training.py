@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import torch
 
+from crossformer_bench import spec
 from crossformer_bench.data.generate import GenerateConfig, generate
 from crossformer_bench.data.mixture import Mixture
 from crossformer_bench.data.windows import TrainingWindows, split_episodes
@@ -65,6 +66,9 @@ def test_training_writes_a_run_folder_and_picks_the_best_checkpoint(run):
     assert [int(r["step"]) for r in val] == [10, 20]
     heads = {r["metric"] for r in rows if r["split"] == "val" and r["metric"].startswith("mse/")}
     assert heads == {"mse/single_arm", "mse/quadruped"}  # every head validated, every time
+    dims = {r["metric"] for r in rows if r["split"] == "val" and r["metric"].startswith("dim/")}
+    assert {"dim/single_arm/x", "dim/single_arm/gripper", "dim/quadruped/FR_hip"} <= dims
+    assert len(dims) == 7 + 12
     meta = json.loads((out / "best/config.json").read_text())
     best = min(val, key=lambda r: float(r["value"]))
     assert meta["step"] == int(best["step"]) and meta["image_size"] == 16
@@ -380,3 +384,24 @@ def test_a_time_budget_stops_the_run_validated_and_is_not_part_of_its_identity(d
     assert TrainConfig(**{**cfg.__dict__, "max_minutes": None}).identity() == cfg.identity()
     with pytest.raises(ValueError, match="max_minutes"):
         TrainConfig(out="x", data="y", max_minutes=0)
+
+
+def test_first_action_mse_names_each_dimension_and_skips_the_padded():
+    """Per dimension, the first action of the last readout step only, masked."""
+    from crossformer_bench.policies.losses import HEAD_NAMES, first_action_mse
+
+    action = torch.zeros(2, 1, 4, 14)
+    pred = torch.zeros(2, 1, 4, 7)
+    pred[:, 0, 0, 0] = 1.0  # x off by 1 on both rows
+    pred[0, 0, 0, 6] = 2.0  # the gripper off by 2 on row 0, whose gripper target is padded
+    pred[:, 0, 1:, :] = 5.0  # later chunk steps do not count
+    mask = torch.ones(2, 1, 4, 14, dtype=torch.bool)
+    mask[0, 0, 0, 6] = False
+    heads = torch.tensor([[h == "single_arm" for h in HEAD_NAMES]] * 2)
+    batch = {"action": action, "action_pad_mask": mask, "head_mask": heads}
+    out = first_action_mse({"single_arm": pred}, batch)
+    assert set(out) == {f"dim/single_arm/{n}" for n in spec.HEADS["single_arm"].action_names}
+    assert out["dim/single_arm/x"] == 1.0 and out["dim/single_arm/y"] == 0.0
+    assert out["dim/single_arm/gripper"] == 0.0  # row 0's error is padded away
+    with pytest.raises(ValueError, match="action names"):
+        spec.HeadSpec("bad", "", 3, 1, ("x",))

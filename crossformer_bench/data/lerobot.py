@@ -99,15 +99,7 @@ IMPORT_VERSION = 1
 IMPORT_SHARD_EPISODES = 10  # episodes per shard, as ``generate`` writes them by default
 INSTALL_HINT = "pip install 'crossformer-bench[lerobot]' (pyarrow, av, datasets)"
 
-ARM_JOINTS = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate")
-ACTION_NAMES = {
-    "single_arm": ["x", "y", "z", "roll", "pitch", "yaw", "gripper"],
-    "nav": ["x", "y"],
-    "bimanual": [f"{side}_{j}" for side in ("left", "right") for j in (*ARM_JOINTS, "gripper")],
-    "quadruped": [
-        f"{leg}_{j}" for leg in ("FR", "FL", "RR", "RL") for j in ("hip", "thigh", "calf")
-    ],
-}
+ACTION_NAMES = {name: list(h.action_names) for name, h in spec.HEADS.items()}
 
 
 class LeRobotError(DatasetError):

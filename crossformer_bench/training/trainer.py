@@ -47,6 +47,7 @@ from crossformer_bench.data.windows import TASK_CONDITIONING, TrainingWindows, c
 from crossformer_bench.fileio import atomic_dir, atomic_write, config_diff
 from crossformer_bench.policies.checkpoint import load_checkpoint, load_weights, save_checkpoint
 from crossformer_bench.policies.language import LanguageEncoder
+from crossformer_bench.policies.losses import first_action_mse
 from crossformer_bench.training.batching import (
     AUGMENTATIONS,
     LAYOUTS,
@@ -315,7 +316,8 @@ def truncate_metrics(path: Path, step: int) -> None:
 
 
 def plot_learning_curve(out: Path) -> Path:
-    """``learning_curve.png`` from ``metrics.csv``: train loss and validation MSE per step."""
+    """``learning_curve.png`` from ``metrics.csv``: train loss, validation MSE and the first
+    action's validation MSE per dimension, per step."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -327,19 +329,21 @@ def plot_learning_curve(out: Path) -> Path:
             series.setdefault((row["split"], row["metric"]), []).append(
                 (int(row["step"]), float(row["value"]))
             )
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4))
     for (split, metric), pts in sorted(series.items()):
-        ax = (
-            axes[0]
-            if split == "train" and metric.startswith(("loss", "l1/"))
-            else (axes[1] if split == "val" and metric.startswith("mse") else None)
-        )
-        if ax is None:
+        if split == "train" and metric.startswith(("loss", "l1/")):
+            ax = axes[0]
+        elif split == "val" and metric.startswith("mse"):
+            ax = axes[1]
+        elif split == "val" and metric.startswith("dim/"):
+            ax = axes[2]
+        else:
             continue
         pts.sort()
         ax.plot([p[0] for p in pts], [p[1] for p in pts], label=metric, lw=1)
     axes[0].set(title="training L1 (normalised actions)", xlabel="step", yscale="log")
     axes[1].set(title="validation action MSE (normalised)", xlabel="step", yscale="log")
+    axes[2].set(title="validation MSE of the first action, per dimension", xlabel="step")
     for ax in axes:
         if ax.lines:
             ax.legend(fontsize=7)
@@ -355,18 +359,22 @@ def plot_learning_curve(out: Path) -> Path:
 @torch.no_grad()
 def validate(model, batches: list[dict], all_groups: bool) -> dict[str, float]:
     """Action MSE (normalised) per head, and their mean over heads, on fixed validation batches
-    (``validation_batches``: the same number of each head's)."""
+    (``validation_batches``: the same number of each head's); beside them each head's first
+    action's MSE per dimension (``losses.first_action_mse``)."""
     model.eval()
     sums: dict[str, list[float]] = {}
+    dims: dict[str, list[float]] = {}
     for batch in batches:
         _, metrics = model(batch, all_groups=all_groups)
         for k, v in metrics.items():
             if k.startswith("mse/"):
                 sums.setdefault(k, []).append(v)
+        for k, v in first_action_mse(model.predict(batch, all_groups=all_groups), batch).items():
+            dims.setdefault(k, []).append(v)
     model.train()
     out = {k: float(np.mean(v)) for k, v in sums.items()}
     out["mse"] = float(np.mean([np.mean(v) for v in sums.values()])) if sums else float("nan")
-    return out
+    return out | {k: float(np.mean(v)) for k, v in dims.items()}
 
 
 def _stop_on_sigterm() -> threading.Event:
