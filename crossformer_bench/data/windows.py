@@ -188,6 +188,11 @@ class TrainingWindows(Dataset):
         """Which episode (of its dataset's split) frame ``index`` belongs to."""
         return self._index[index][1]
 
+    def env_id_of(self, index: int) -> str:
+        """The env id that recorded frame ``index``'s episode."""
+        si, ei, _ = self._index[index]
+        return str(self._group(si, ei).attrs["env_id"])
+
     def _group(self, si: int, ei: int):
         """The episode's HDF5 group, its file opened (and the group looked up) once a process."""
         if os.getpid() != self._pid:  # a DataLoader worker: h5py handles do not survive a fork
