@@ -17,7 +17,7 @@ CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
 # Each script's tiny arguments ("{data}" is a tiny mixture folder) and a line its output has.
 TINY = {
     "action_errors.py": (
-        ["--data", "{data}", "--windows", "8", "crossformer={data}/ckpt/best"],
+        ["--data", "{data}", "--windows", "8", "--by-row", "crossformer={data}/ckpt/best"],
         "chunk steps",
     ),
     "env_speed.py": (["--steps", "2", "--size", "16", CARROT, "CrossFormer/Go1-Walk-v0"], "Go1"),
