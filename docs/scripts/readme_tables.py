@@ -6,7 +6,8 @@
 A generated table sits between two marker comments, ``<!-- NAME:start -->`` and
 ``<!-- NAME:end -->``; everything between them is replaced, nothing outside is touched. The
 tables come from ``crossformer_bench.spec`` (the env and embodiment tables), the shipped
-checkpoints' ``assets/*/config.json`` and weights (the checkpoint table) and
+checkpoints' ``assets/*/config.json`` and weights (the checkpoint table), the experts' sweep over
+unused seeds (``bench/results/expert_seeds.json``) and
 ``leaderboard/board.csv`` (every results table, through ``crossformer_bench.leaderboard``), so
 they cannot drift from the data: ``tests/test_docs.py`` fails when a file's regions differ from
 what this writes now.
@@ -182,9 +183,31 @@ def row_table(protocol: str) -> str:
 
 
 # file (relative to the root) -> region name -> what fills it
+def expert_table(path: Path = ROOT / "bench/results/expert_seeds.json") -> str:
+    """Each evaluated row's expert on seeds no protocol uses (``bench/expert_seeds.py``'s
+    record): successes, share and the failing seeds; a row not yet swept says so."""
+    done = json.loads(path.read_text()) if path.exists() else {}
+    body = []
+    for row in suite_env_specs("all"):
+        if not row.registered:
+            continue
+        r = done.get(row.id)
+        if r is None:
+            body.append([f"`{row.id}`", "not yet swept", "", ""])
+            continue
+        n, ok = r["episodes"], r["successes"]
+        failed = ", ".join(f"{s:,}" for s in r["failed_seeds"]) or "-"
+        body.append([f"`{row.id}`", f"{ok} / {n}", f"{ok / n:.1%}", failed])
+    return _md(["env id", "expert successes", "share", "failing seeds"], body)
+
+
 REGIONS: dict[str, dict[str, Callable[[], str]]] = {
     "README.md": {"envs": env_table, "results": lambda: standings("extended")},
-    "docs/environments/index.md": {"envs": env_table, "embodiments": embodiment_table},
+    "docs/environments/index.md": {
+        "envs": env_table,
+        "embodiments": embodiment_table,
+        "experts": expert_table,
+    },
     "docs/leaderboard.md": {"board": standings},
     "docs/training/index.md": {"checkpoints": checkpoint_table},
     "docs/results/index.md": {
