@@ -26,21 +26,27 @@ def batch_heads(batch: dict, model_heads: tuple[str, ...], asked: list[str] | No
     return list(asked)
 
 
-def masked_l1(preds: dict[str, torch.Tensor], batch: dict) -> tuple[torch.Tensor, dict]:
-    """The loss and its metrics (``l1/<head>``, ``mse/<head>`` normalised, ``loss``)."""
+def head_errors(preds: dict[str, torch.Tensor], batch: dict):
+    """Per head of ``preds`` present in the batch: ``(head, rows, error, mask)``, the error of its
+    rows' predictions against the targets (B_head, k, c, action_dim) at the last ``k`` timesteps
+    and first ``c`` chunk steps it predicts, and the float mask of the real targets."""
     action, pad = batch["action"].float(), batch["action_pad_mask"].bool()
     head_mask = batch["head_mask"].bool()
-    loss = action.new_zeros(())
-    metrics: dict[str, float] = {}
     for head, pred in preds.items():
         rows = head_mask[:, HEAD_NAMES.index(head)]
         if not rows.any():
             continue
         h = spec.HEADS[head]
         k, c = pred.shape[1], min(pred.shape[2], h.chunk)
-        target = action[rows, -k:, :c, : h.action_dim]
-        mask = pad[rows, -k:, :c, : h.action_dim].float()
-        err = pred[rows] - target
+        err = pred[rows] - action[rows, -k:, :c, : h.action_dim]
+        yield head, rows, err, pad[rows, -k:, :c, : h.action_dim].float()
+
+
+def masked_l1(preds: dict[str, torch.Tensor], batch: dict) -> tuple[torch.Tensor, dict]:
+    """The loss and its metrics (``l1/<head>``, ``mse/<head>`` normalised, ``loss``)."""
+    loss = batch["action"].new_zeros((), dtype=torch.float32)
+    metrics: dict[str, float] = {}
+    for head, rows, err, mask in head_errors(preds, batch):
         n = mask.sum().clamp(min=1.0)
         l1 = (err.abs() * mask).sum() / n
         loss = loss + l1 * rows.float().mean()
@@ -55,18 +61,11 @@ def first_action_mse(preds: dict[str, torch.Tensor], batch: dict) -> dict[str, f
     (``dim/<head>/<name>``, names from ``spec.HEADS``): one MSE over all dimensions hides which
     ones a model gets wrong (on WidowX the rotations, moved by the expert's noise alone, hold
     0.8-1.0 for every model, so a model worse on x, y and the gripper looks only a little worse)."""
-    action, pad = batch["action"].float(), batch["action_pad_mask"].bool()
-    head_mask = batch["head_mask"].bool()
     out: dict[str, float] = {}
-    for head, pred in preds.items():
-        rows = head_mask[:, HEAD_NAMES.index(head)]
-        if not rows.any():
-            continue
-        h = spec.HEADS[head]
-        err = pred[rows, -1, 0, : h.action_dim] - action[rows, -1, 0, : h.action_dim]
-        mask = pad[rows, -1, 0, : h.action_dim].float()
-        sums, counts = ((err**2) * mask).sum(0), mask.sum(0)
-        for i, name in enumerate(h.action_names):
+    for head, _, err, mask in head_errors(preds, batch):
+        first, real = err[:, -1, 0], mask[:, -1, 0]
+        sums, counts = ((first**2) * real).sum(0), real.sum(0)
+        for i, name in enumerate(spec.HEADS[head].action_names):
             if counts[i] > 0:
                 out[f"dim/{head}/{name}"] = float(sums[i] / counts[i])
     return out
