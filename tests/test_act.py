@@ -38,6 +38,21 @@ def test_predicts_a_100_step_bimanual_chunk_and_refuses_other_heads():
         ACTConfig(window=2)
 
 
+def test_a_shorter_chunk_predicts_and_scores_its_first_steps_only():
+    model = _model(chunk=50).eval()
+    batch = example_batch(model.config, "ALOHA", batch_size=2)
+    assert model.predict(batch)["bimanual"].shape == (2, 1, 50, 14)
+    _, before = model(batch)
+    batch["action"][:, :, 50:] += 100.0  # the steps past the chunk are not scored
+    _, after = model(batch)
+    assert after["l1/bimanual"] == pytest.approx(before["l1/bimanual"])
+    old = {k: v for k, v in get_config("tiny").to_dict().items() if k != "chunk"}
+    assert ACTConfig.from_dict(old).chunk == 100  # act_cpu's config.json has no chunk
+    for bad in (0, 101, 2.5):
+        with pytest.raises(ValueError, match="chunk"):
+            get_config("tiny", chunk=bad)
+
+
 def test_the_kl_term_is_zero_when_the_posterior_is_the_prior_and_positive_otherwise():
     zero = torch.zeros(4, 8)
     assert kl_to_standard_normal(zero, zero).item() == 0.0

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
+from crossformer_bench import spec
 from crossformer_bench.policies.config_checks import PolicyConfig, execution_field
 from crossformer_bench.policies.crossformer.configuration import TINY_ENCODER, EncoderConfig
 
@@ -24,7 +25,10 @@ class ACTConfig(PolicyConfig):
     ``decoder_layers`` the policy's transformer encoder (over image, proprio and latent tokens)
     and decoder (the chunk's queries); ``cvae_layers`` the CVAE encoder's (over the action chunk
     and proprio, training only); ``latent_dim`` the style variable's size and ``kl_weight`` its
-    KL term's weight in the loss (ACT: 10). ``window`` is 1: ACT sees the current frame."""
+    KL term's weight in the loss (ACT: 10). ``window`` is 1: ACT sees the current frame.
+    ``chunk`` is the steps it predicts (ACT: 100, the head's chunk); fewer makes the temporal
+    ensemble average the last ``chunk`` predictions of a step (the conv BC's 50 beat 100 on
+    Uncap: docs/LEARNERS.md)."""
 
     WHAT = "ACT"
     NESTED = {"encoder": EncoderConfig}
@@ -41,6 +45,7 @@ class ACTConfig(PolicyConfig):
     )
     ALLOWED_HEADS = HEADS
     ATTENTION = "hidden"
+    ADDED = {"chunk": spec.HEADS["bimanual"].chunk}  # added after act_cpu shipped
 
     name: str = "cpu"
     image_size: int = 64
@@ -53,6 +58,7 @@ class ACTConfig(PolicyConfig):
     cvae_layers: int = 2
     latent_dim: int = 32
     kl_weight: float = 10.0
+    chunk: int = spec.HEADS["bimanual"].chunk
     dropout: float = 0.1
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     heads: tuple[str, ...] = HEADS
@@ -62,6 +68,8 @@ class ACTConfig(PolicyConfig):
         super().__post_init__()
         if self.window != 1:
             self.invalid("window", "ACT reads the current frame only: 1")
+        if not isinstance(self.chunk, int) or not 1 <= self.chunk <= spec.HEADS["bimanual"].chunk:
+            self.invalid("chunk", f"1..{spec.HEADS['bimanual'].chunk}, the bimanual head's chunk")
         if not self.kl_weight >= 0.0:
             self.invalid("kl_weight", "must be >= 0")
 

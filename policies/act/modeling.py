@@ -42,7 +42,7 @@ class ACTModel(nn.Module):
         super().__init__()
         self.config = c = config
         h = spec.HEADS[HEAD]
-        self.chunk, self.action_dim = h.chunk, h.action_dim
+        self.chunk, self.action_dim = c.chunk, h.action_dim
         joints = spec.PROPRIO_DIMS[PROPRIO]
         # CVAE encoder: [CLS, joints, a_1..a_chunk] -> the posterior's mean and log-variance.
         self.cls = nn.Parameter(torch.zeros(1, 1, c.hidden))

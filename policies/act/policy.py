@@ -1,5 +1,5 @@
 """ACT behind the ``Policy`` interface (``policies.learned.CheckpointPolicy``): the ALOHA envs'
-three cameras and joints in, a 100-step chunk out, temporally ensembled."""
+three cameras and joints in, a chunk out (100 steps, or `ACTConfig.chunk`), temporally ensembled."""
 
 from __future__ import annotations
 
