@@ -39,7 +39,7 @@ report: $(STAMP)
 		"Best Prior=$(RUNS)/vint-cpu-extended,$(RUNS)/act-cpu-extended,$(RUNS)/octo-small-widowx-extended,$(RUNS)/octo-small-franka-extended" \
 		"ViNT, own localizer=$(RUNS)/vint-cpu-localizer-extended" \
 		"Yang et al.=$(RUNS)/aligned-cpu-extended" \
-		"Conv BC=$(RUNS)/convbc-aloha-extended,$(RUNS)/convbc-widowx-extended" \
+		"Conv BC=$(RUNS)/convbc-aloha-extended,$(RUNS)/convbc-widowx-extended,$(RUNS)/convbc-franka-extended" \
 		--out leaderboard/report
 
 # The generated tables (README.md, docs/) from the spec and the board, then the docs site into

@@ -59,7 +59,7 @@ def test_a_learned_policys_default_is_its_shipped_checkpoint(policy, name):
 
 
 def test_a_policy_with_several_shipped_and_no_cpu_one_has_no_default():
-    with pytest.raises(CheckpointNotFound, match="convbc_aloha, convbc_widowx"):
+    with pytest.raises(CheckpointNotFound, match="convbc_aloha, convbc_franka, convbc_widowx"):
         default_checkpoint("convbc")
 
 
