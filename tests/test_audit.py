@@ -73,9 +73,11 @@ def test_audit_refuses_what_is_not_a_run(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({"policy": "scripted", "protocol": "paper"}))
     code, out = _audit(str(tmp_path))
     assert code == 1 and "no recorded episode" in out
+    cut = json.dumps({"env_id": TOY_ID, "seed": 0}) + '\n{"env_id": "Z'  # a killed run's
+    (tmp_path / "episodes.jsonl").write_text(cut)
     with pytest.raises(ValueError, match=r"no recorded episodes of \['Z/Z-v0'\]"):
-        (tmp_path / "episodes.jsonl").write_text(json.dumps({"env_id": TOY_ID, "seed": 0}) + "\n")
         audit_run(tmp_path, specs=SPECS, envs=["Z/Z-v0"])
+    assert (tmp_path / "episodes.jsonl").read_text() == cut  # the record is read, never written
     with pytest.raises(ValueError, match="does not have"):
         (tmp_path / "episodes.jsonl").write_text(json.dumps({"env_id": "X/Y-v0", "seed": 0}) + "\n")
         audit_run(tmp_path)

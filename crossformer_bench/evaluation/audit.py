@@ -29,7 +29,7 @@ from crossformer_bench.evaluation.runner import (
     Job,
     RunConfig,
     _run_jobs,
-    load_episodes,
+    read_episodes,
 )
 from crossformer_bench.fileio import atomic_write
 
@@ -122,7 +122,8 @@ def audit_run(
     (default: all of the run's)."""
     run = Path(run)
     config = read_config(run)
-    recorded = load_episodes(run / EPISODES_FILE)
+    log = run / EPISODES_FILE
+    recorded = read_episodes(log)[0] if log.exists() else []  # read only: the record stays
     if not recorded:
         raise ValueError(f"{run / EPISODES_FILE}: no recorded episode to audit")
     specs = spec.ENVS if specs is None else specs

@@ -25,7 +25,12 @@ from typing import Any
 import numpy as np
 
 from crossformer_bench import spec
-from crossformer_bench.evaluation.runner import CONFIG_FILE, EPISODES_FILE
+from crossformer_bench.evaluation.runner import (
+    CONFIG_FILE,
+    EPISODES_FILE,
+    EpisodeLogError,
+    read_episodes,
+)
 
 BOARD_RUNS = Path("leaderboard") / "runs"
 # What must be equal for two runs' seeds to be the same episodes (``run.json`` keys).
@@ -125,27 +130,21 @@ def load_run(ref: str | Path, board_runs: Path = BOARD_RUNS) -> Run:
     episodes = path / EPISODES_FILE
     if not episodes.exists():
         raise CompareError(f"{path}: no {EPISODES_FILE}; nothing to compare")
+    try:
+        records, _ = read_episodes(episodes)
+    except EpisodeLogError as e:
+        raise CompareError(str(e)) from None
     scores: dict[tuple[str, int], float] = {}
-    text = episodes.read_text(encoding="utf-8")
-    lines = text.splitlines()
-    for i, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            e = json.loads(line)
-        except ValueError as err:
-            if i == len(lines) and not text.endswith("\n"):
-                break  # the last line of a killed run, cut short
-            raise CompareError(f"{episodes}:{i}: not an episode record ({err})") from None
+    for i, e in enumerate(records, start=1):
         try:
             env_id, seed = e["env_id"], int(e["seed"])
             metric = spec.ENVS[env_id].metric
             score = float(e["score"])
             value = float(e["success"]) if metric == spec.SUCCESS else score
         except (ValueError, KeyError, TypeError) as err:
-            raise CompareError(f"{episodes}:{i}: not an episode record ({err!r})") from None
+            raise CompareError(f"{episodes}: episode record {i}: not scorable ({err!r})") from None
         if not math.isfinite(score):
-            raise CompareError(f"{episodes}:{i}: score {score} is not finite")
+            raise CompareError(f"{episodes}: episode record {i}: score {score} is not finite")
         scores[(env_id, seed)] = value
     return Run(str(ref), path, config, scores)
 

@@ -46,7 +46,12 @@ from crossformer_bench.evaluation.results import (
     summarize,
     task_text,
 )
-from crossformer_bench.evaluation.runner import CONFIG_FILE, EPISODES_FILE
+from crossformer_bench.evaluation.runner import (
+    CONFIG_FILE,
+    EPISODES_FILE,
+    EpisodeLogError,
+    read_episodes,
+)
 from crossformer_bench.fileio import atomic_write
 
 # The paper's columns (its detailed results table), as the spec holds them per row.
@@ -139,22 +144,15 @@ def _read_run(path: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
         raise ReportError(f"{cfg_path}: not a run configuration ({e})") from None
     if not all(isinstance(v, str) for v in (protocol, version, policy)):
         raise ReportError(f"{cfg_path}: protocol, benchmark_version and policy must be text")
-    lines = ep_path.read_text(encoding="utf-8").split("\n")
-    episodes = []
-    for i, line in enumerate(lines, start=1):
-        if not line.strip():
-            continue
-        try:
-            record = json.loads(line)
-            if not isinstance(record, dict) or not {"env_id", "seed", "score"} <= set(record):
-                raise ValueError("not an episode record")
-        except ValueError as e:
-            if i == len(lines):  # the last line of a killed run, cut short
-                break
-            raise ReportError(f"{ep_path}:{i}: corrupt episode record ({e})") from None
+    try:
+        episodes, _ = read_episodes(ep_path)
+    except EpisodeLogError as e:
+        raise ReportError(str(e)) from None
+    for i, record in enumerate(episodes, start=1):
+        if "score" not in record:
+            raise ReportError(f"{ep_path}: episode record {i} has no score")
         if record["env_id"] not in spec.ENVS:
-            raise ReportError(f"{ep_path}:{i}: unknown env {record['env_id']!r}")
-        episodes.append(record)
+            raise ReportError(f"{ep_path}: episode record {i}: unknown env {record['env_id']!r}")
     return config, episodes
 
 

@@ -181,21 +181,23 @@ def run_lock(out_dir: Path) -> Iterator[None]:
         lock.release()
 
 
-def load_episodes(path: Path) -> list[dict[str, Any]]:
-    """The episodes recorded in ``path`` (none if missing).
+def read_episodes(path: Path) -> tuple[list[dict[str, Any]], bool]:
+    """The episode records in ``path``, read only, and whether its last line is whole.
 
-    A last line cut short by a killed run is dropped, and the file rewritten without it so that new
-    episodes append cleanly; a corrupt line elsewhere raises ``EpisodeLogError``.
+    A last line cut short by a killed run is dropped (the bool is then False); blank lines are
+    skipped; a corrupt line elsewhere, or a record without ``env_id`` and ``seed``, raises
+    ``EpisodeLogError`` naming the line. The one reader of the log: evaluation resumes from
+    it, ``report``, ``compare`` and ``audit`` score it.
     """
-    if not path.exists():
-        return []
     text = path.read_text(encoding="utf-8")
     lines = text.split("\n")
-    complete = text.endswith("\n")
-    if complete:
+    complete = text.endswith("\n") or not text
+    if text.endswith("\n"):
         lines.pop()
     episodes = []
     for i, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
         try:
             record = json.loads(line)
             if not isinstance(record, dict) or "env_id" not in record or "seed" not in record:
@@ -206,6 +208,15 @@ def load_episodes(path: Path) -> list[dict[str, Any]]:
                 break
             raise EpisodeLogError(f"{path}:{i}: corrupt episode record ({e})") from None
         episodes.append(record)
+    return episodes, complete
+
+
+def load_episodes(path: Path) -> list[dict[str, Any]]:
+    """The episodes recorded in ``path`` (none if missing), for appending to: a last line cut
+    short by a killed run is dropped and the file rewritten without it (``read_episodes``)."""
+    if not path.exists():
+        return []
+    episodes, complete = read_episodes(path)
     if not complete:
         atomic_write(path, "".join(json.dumps(r) + "\n" for r in episodes))
     return episodes
