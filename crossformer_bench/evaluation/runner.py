@@ -191,8 +191,8 @@ def read_episodes(path: Path) -> tuple[list[dict[str, Any]], bool]:
     """
     text = path.read_text(encoding="utf-8")
     lines = text.split("\n")
-    complete = text.endswith("\n") or not text
-    if text.endswith("\n"):
+    complete = lines[-1] == ""  # ends in a newline, or is empty
+    if complete:
         lines.pop()
     episodes = []
     for i, line in enumerate(lines, start=1):

@@ -16,6 +16,7 @@ from crossformer_bench.policies.config_checks import PolicyConfig, execution_fie
 from crossformer_bench.policies.crossformer.configuration import TINY_ENCODER, EncoderConfig
 
 HEADS = ("bimanual",)
+HEAD_CHUNK = spec.HEADS["bimanual"].chunk  # ACT's chunk, 100
 DEFAULT_EXECUTION = MappingProxyType({"bimanual": {"mode": "ensemble", "execute": None}})
 
 
@@ -45,7 +46,7 @@ class ACTConfig(PolicyConfig):
     )
     ALLOWED_HEADS = HEADS
     ATTENTION = "hidden"
-    ADDED = {"chunk": spec.HEADS["bimanual"].chunk}  # added after act_cpu shipped
+    ADDED = {"chunk": HEAD_CHUNK}  # added after act_cpu shipped
 
     name: str = "cpu"
     image_size: int = 64
@@ -58,7 +59,7 @@ class ACTConfig(PolicyConfig):
     cvae_layers: int = 2
     latent_dim: int = 32
     kl_weight: float = 10.0
-    chunk: int = spec.HEADS["bimanual"].chunk
+    chunk: int = HEAD_CHUNK
     dropout: float = 0.1
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     heads: tuple[str, ...] = HEADS
@@ -68,8 +69,8 @@ class ACTConfig(PolicyConfig):
         super().__post_init__()
         if self.window != 1:
             self.invalid("window", "ACT reads the current frame only: 1")
-        if not isinstance(self.chunk, int) or not 1 <= self.chunk <= spec.HEADS["bimanual"].chunk:
-            self.invalid("chunk", f"1..{spec.HEADS['bimanual'].chunk}, the bimanual head's chunk")
+        if not isinstance(self.chunk, int) or not 1 <= self.chunk <= HEAD_CHUNK:
+            self.invalid("chunk", f"1..{HEAD_CHUNK}, the bimanual head's chunk")
         if not self.kl_weight >= 0.0:
             self.invalid("kl_weight", "must be >= 0")
 
