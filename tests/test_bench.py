@@ -79,6 +79,7 @@ TINY = {
         ["--out", "{data}/digests.json", "--max-steps", "2", "--size", "16", CARROT],
         "4 rollouts",
     ),
+    "wheel_contents.py": (["--out", "{data}/wheel.json"], "checkpoints; wrote"),
     "soak.py": (
         ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],
         "Carrot",
@@ -101,8 +102,9 @@ def test_every_bench_script_is_covered():
 
 
 # Scripts whose tiny setting is still long: the nav memorisation study's untrained policies
-# drive two LoCoBot episodes an arm to the 400-step limit (over a minute on 2 cores).
-SLOW = {"nav_memorisation.py"}
+# drive two LoCoBot episodes an arm to the 400-step limit (over a minute on 2 cores); the wheel
+# study builds the whole wheel (about 50 s: compressing the shipped weights).
+SLOW = {"nav_memorisation.py", "wheel_contents.py"}
 
 
 @pytest.mark.parametrize(

@@ -4,6 +4,8 @@ the import names the code looks them up by (``crossformer_bench.envs``, ``.polic
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import subprocess
 import sys
 import zipfile
@@ -36,3 +38,20 @@ def test_wheel_ships_every_data_file(tmp_path):
     missing = sorted(expected - names)
     assert not missing, f"the wheel lacks {len(missing)} files, e.g. {missing[:5]}"
     assert any(n.endswith("go1_expert/policy.zip") for n in names)
+    _the_docs_wheel_table_is_current(wheel)
+
+
+def _the_docs_wheel_table_is_current(wheel: Path) -> None:
+    """docs/PACKAGING.md's wheel table (``bench/results/wheel_contents.json``) counts the shipped
+    checkpoints this wheel holds: shipping or dropping one without rerunning the bench fails."""
+    script = ROOT / "bench/wheel_contents.py"
+    spec = importlib.util.spec_from_file_location("wheel_contents", script)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    now = bench.contents(wheel)
+    recorded = json.loads((ROOT / "bench/results/wheel_contents.json").read_text())
+    keep = ("files", "unpacked")
+    assert (recorded["checkpoints"], {k: recorded["parts"]["checkpoints"][k] for k in keep}) == (
+        now["checkpoints"],
+        {k: now["parts"]["checkpoints"][k] for k in keep},
+    ), "the shipped checkpoints changed: run `.venv/bin/python bench/wheel_contents.py`"

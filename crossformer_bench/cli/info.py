@@ -42,13 +42,9 @@ def list_envs() -> None:
     console.print(policies)
 
 
-def checkpoints_cmd(
-    board: Annotated[
-        Path | None, typer.Option(help="The board folder; default the project's leaderboard/.")
-    ] = None,
-) -> None:
-    """List the shipped checkpoints: `--checkpoint NAME` loads one, wherever the package is
-    installed; a learned policy's default is marked."""
+def checkpoints_table(board: Path | None = None) -> tuple[Table, str]:
+    """The shipped checkpoints as one table, and a line that says where its board scores are
+    from; `checkpoints` prints them and the packaging docs show them as printed."""
     from crossformer_bench import checkpoints as shipped
     from crossformer_bench.leaderboard import BOARD, BOARD_FILE, SubmissionError
 
@@ -85,6 +81,17 @@ def checkpoints_cmd(
             + f", {c.meta.get('step', '?')} steps",
             "\n".join((scores or {}).get(c.name, [])) or ("none" if scores is not None else "-"),
         )
+    return table, note
+
+
+def checkpoints_cmd(
+    board: Annotated[
+        Path | None, typer.Option(help="The board folder; default the project's leaderboard/.")
+    ] = None,
+) -> None:
+    """List the shipped checkpoints: `--checkpoint NAME` loads one, wherever the package is
+    installed; a learned policy's default is marked."""
+    table, note = checkpoints_table(board)
     console.print(table)
     console.print(note)
 

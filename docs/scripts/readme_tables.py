@@ -6,7 +6,9 @@
 A generated table sits between two marker comments, ``<!-- NAME:start -->`` and
 ``<!-- NAME:end -->``; everything between them is replaced, nothing outside is touched. The
 tables come from ``crossformer_bench.spec`` (the env and embodiment tables), the shipped
-checkpoints' ``assets/*/config.json`` and weights (the checkpoint table), the experts' sweep over
+checkpoints' ``assets/*/config.json`` and weights (the checkpoint table and the
+``checkpoints`` listing), the wheel's contents (``bench/results/wheel_contents.json``), the
+experts' sweep over
 unused seeds (``bench/results/expert_seeds.json``) and
 ``leaderboard/board.csv`` (every results table, through ``crossformer_bench.leaderboard``), so
 they cannot drift from the data: ``tests/test_docs.py`` fails when a file's regions differ from
@@ -42,8 +44,10 @@ CROSSFORMER = ("crossformer", "assets/crossformer_cpu")
 REFERENCES = ("expert", "random", "mean-action", "replay")
 
 
-def _md(head: Sequence[str], body: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+def _md(head: Sequence[str], body: Sequence[Sequence[str]], right: int = 0) -> str:
+    """A markdown table; its last ``right`` columns aligned right."""
+    rule = [" --- |"] * (len(head) - right) + [" ---: |"] * right
+    lines = ["| " + " | ".join(head) + " |", "|" + "".join(rule)]
     lines += ["| " + " | ".join(row) + " |" for row in body]
     return "\n".join(lines)
 
@@ -137,6 +141,52 @@ def checkpoint_table(assets: Path = ROOT / "assets") -> str:
     return _md(head, body)
 
 
+def checkpoint_listing() -> str:
+    """What ``crossformer-bench checkpoints`` prints in the source tree, as a text block."""
+    from io import StringIO
+
+    from rich.console import Console
+
+    from crossformer_bench.cli.info import checkpoints_table
+
+    table, _ = checkpoints_table()
+    table.title, table.box = None, None
+    out = Console(file=StringIO(), width=200, color_system=None, legacy_windows=False)
+    out.print(table)
+    lines = [line.rstrip() for line in out.file.getvalue().splitlines()]
+    return "```text\n" + "\n".join(line for line in lines if line) + "\n```"
+
+
+WHEEL_PARTS = {
+    "modules": "Python modules (`crossformer_bench`, `.envs`, `.policies`)",
+    "scenes": "scene XMLs (`envs/*/xmls`)",
+    "robots": "robot meshes and licences (`assets/franka_panda`, `kuka_iiwa`, `xarm6`)",
+    "go1_experts": "Go1 RL experts (`assets/go1_expert`, `go1_robust_expert`: `policy.zip`, stats)",
+    "checkpoints": "{n} learned checkpoints (`assets/<name>`: weights, config, stats, language, "
+    "curve)",
+    "other": "`assets/README.md` and the `dist-info` files",
+}
+
+
+def wheel_table(path: Path = ROOT / "bench/results/wheel_contents.json") -> str:
+    """What the wheel holds, by part, from ``bench/wheel_contents.py``'s last run."""
+    w = json.loads(path.read_text(encoding="utf-8"))
+    parts = w["parts"]
+    files = sum(p["files"] for p in parts.values())
+    unpacked = sum(p["unpacked"] for p in parts.values())
+    size = w["wheel_bytes"]
+    lead = (
+        f"The wheel is {size / 1e6:.1f} MB ({size / 2**20:.1f} MiB) and holds {files} files, "
+        f"{unpacked / 1e6:.1f} MB once unpacked (`bench/wheel_contents.py`)."
+    )
+    body = [
+        [WHEEL_PARTS[name].format(n=len(w["checkpoints"])), str(p["files"]),
+         f"{p['unpacked'] / 1e6:.2f} MB", f"{p['compressed'] / 1e6:.2f} MB"]
+        for name, p in parts.items()
+    ]  # fmt: skip
+    return lead + "\n\n" + _md(["part", "files", "unpacked", "in the wheel"], body, right=3)
+
+
 def standings(protocol: str | None = None) -> str:
     """The board's standings (``leaderboard show``), of one protocol's rows or of all."""
     rows = [r for r in read_board() if protocol is None or r["protocol"] == protocol]
@@ -210,6 +260,7 @@ REGIONS: dict[str, dict[str, Callable[[], str]]] = {
     },
     "docs/leaderboard.md": {"board": standings},
     "docs/training/index.md": {"checkpoints": checkpoint_table},
+    "docs/PACKAGING.md": {"checkpoint-listing": checkpoint_listing, "wheel": wheel_table},
     "docs/results/index.md": {
         "rows-extended": lambda: row_table("extended"),
         "rows-paper": lambda: row_table("paper"),
