@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.util
 from pathlib import Path
+from types import ModuleType
 
 from crossformer_bench.training import TrainConfig, train
 
@@ -26,3 +28,12 @@ def train_tiny(out: Path, data: Path, policy: str, mixture: str, steps: int = 4)
     )
     train(cfg)
     return out / "best"
+
+
+def load_bench(name: str) -> ModuleType:
+    """The bench script ``bench/<name>.py`` as a module (the scripts are not a package)."""
+    path = Path(__file__).parents[1] / "bench" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -4,12 +4,13 @@ the import names the code looks them up by (``crossformer_bench.envs``, ``.polic
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
+
+from helpers import load_bench
 
 ROOT = Path(__file__).parents[1]
 MAPPED = {
@@ -44,11 +45,7 @@ def test_wheel_ships_every_data_file(tmp_path):
 def _the_docs_wheel_table_is_current(wheel: Path) -> None:
     """docs/PACKAGING.md's wheel table (``bench/results/wheel_contents.json``) counts the shipped
     checkpoints this wheel holds: shipping or dropping one without rerunning the bench fails."""
-    script = ROOT / "bench/wheel_contents.py"
-    spec = importlib.util.spec_from_file_location("wheel_contents", script)
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    now = bench.contents(wheel)
+    now = load_bench("wheel_contents").contents(wheel)
     recorded = json.loads((ROOT / "bench/results/wheel_contents.json").read_text())
     keep = ("files", "unpacked")
     assert (recorded["checkpoints"], {k: recorded["parts"]["checkpoints"][k] for k in keep}) == (

@@ -8,18 +8,17 @@ from __future__ import annotations
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
 import pytest
+from helpers import load_bench
 
 ROOT = Path(__file__).parents[1]
 TORCH = "2.13.0"  # the version the Makefile installs: a CPU wheel in pip's find-links here
 ROW = "CrossFormer/WidowX-CarrotOnPlate-v0"
-SOURCES = ("pyproject.toml", "README.md", "crossformer_bench", "envs", "policies", "assets")
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 
@@ -46,18 +45,7 @@ def installed(tmp_path_factory):
     )
     if got.returncode != 0:
         pytest.skip(f"no local torch {TORCH}+cpu wheel in pip's find-links")
-    src = tmp / "src"  # a clean copy: no stale build/ of the working tree gets into the wheel
-    src.mkdir()
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    for name in SOURCES:
-        path = ROOT / name
-        if path.is_dir():
-            shutil.copytree(path, src / name, ignore=ignore)
-        else:
-            shutil.copy2(path, src / name)
-    dist = tmp / "dist"
-    _sh(sys.executable, "-m", "pip", "wheel", src, "--no-deps", "--no-build-isolation", "-w", dist)
-    (wheel,) = dist.glob("*.whl")
+    wheel = load_bench("wheel_contents").build(tmp)  # from a clean copy of the sources
     pins = tmp / "constraints.txt"
     pins.write_text(f"torch=={TORCH}+cpu\n")  # never swap the CPU torch
     _sh(*pip, "install", wheel, "-c", pins)
