@@ -30,10 +30,11 @@ def train_tiny(out: Path, data: Path, policy: str, mixture: str, steps: int = 4)
     return out / "best"
 
 
-def load_bench(name: str) -> ModuleType:
-    """The bench script ``bench/<name>.py`` as a module (the scripts are not a package)."""
-    path = Path(__file__).parents[1] / "bench" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
+def load_script(relative: str) -> ModuleType:
+    """The script at ``relative`` (from the project's root, e.g. ``bench/wheel_contents.py``) as
+    a module: the bench and docs scripts are not a package."""
+    path = Path(__file__).parents[1] / relative
+    spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

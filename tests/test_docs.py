@@ -17,21 +17,15 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 MAX_README_LINES = 250
 
 
-def _load(name: str):
-    spec = importlib.util.spec_from_file_location(name, ROOT / "docs" / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_generated_regions_are_current():
-    tables = _load("readme_tables")
+    tables = load_script("docs/scripts/readme_tables.py")
     stale = [
         str(path.relative_to(ROOT))
         for path, text in tables.expected().items()
@@ -44,7 +38,7 @@ def test_generated_regions_are_current():
 
 
 def test_fill_replaces_only_the_region():
-    tables = _load("readme_tables")
+    tables = load_script("docs/scripts/readme_tables.py")
     text = "a\n<!-- t:start -->\nold\n<!-- t:end -->\nb\n"
     assert tables.fill(text, "t", "new") == "a\n<!-- t:start -->\n\nnew\n\n<!-- t:end -->\nb\n"
     with pytest.raises(ValueError, match="needs one"):

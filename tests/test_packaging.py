@@ -10,7 +10,7 @@ import sys
 import zipfile
 from pathlib import Path
 
-from helpers import load_bench
+from helpers import load_script
 
 ROOT = Path(__file__).parents[1]
 MAPPED = {
@@ -45,7 +45,7 @@ def test_wheel_ships_every_data_file(tmp_path):
 def _the_docs_wheel_table_is_current(wheel: Path) -> None:
     """docs/PACKAGING.md's wheel table (``bench/results/wheel_contents.json``) counts the shipped
     checkpoints this wheel holds: shipping or dropping one without rerunning the bench fails."""
-    now = load_bench("wheel_contents").contents(wheel)
+    now = load_script("bench/wheel_contents.py").contents(wheel)
     recorded = json.loads((ROOT / "bench/results/wheel_contents.json").read_text())
     keep = ("files", "unpacked")
     assert (recorded["checkpoints"], {k: recorded["parts"]["checkpoints"][k] for k in keep}) == (

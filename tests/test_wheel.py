@@ -14,7 +14,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from helpers import load_bench
+from helpers import load_script
 
 ROOT = Path(__file__).parents[1]
 TORCH = "2.13.0"  # the version the Makefile installs: a CPU wheel in pip's find-links here
@@ -45,7 +45,7 @@ def installed(tmp_path_factory):
     )
     if got.returncode != 0:
         pytest.skip(f"no local torch {TORCH}+cpu wheel in pip's find-links")
-    wheel = load_bench("wheel_contents").build(tmp)  # from a clean copy of the sources
+    wheel = load_script("bench/wheel_contents.py").build(tmp)  # from a clean copy of the sources
     pins = tmp / "constraints.txt"
     pins.write_text(f"torch=={TORCH}+cpu\n")  # never swap the CPU torch
     _sh(*pip, "install", wheel, "-c", pins)
