@@ -190,6 +190,9 @@ def test_select_trials_ships_the_checkpoint_of_the_best_dev_success(widowx_run, 
     assert [p.name for p in kept_checkpoints(run)] == ["step_000002", "step_000004"]
     rows = dataset_rows(["widowx_sim"])
     assert len(rows) == 4 and {r.embodiment for r in rows} == {"WidowX"}
+    spoon = ["CrossFormer/WidowX-SpoonOnCloth-v0"]
+    assert [r.id for r in dataset_rows(["widowx_sim", "aloha_sim"], spoon)] == spoon
+    assert load_checkpoint(run / "best").meta["env_ids"] is None
     with (run / "selection.csv").open() as f:
         table = list(csv.DictReader(f))
     assert len(table) == 2 * 4 and {r["trials"] for r in table} == {"2"}

@@ -56,15 +56,23 @@ def _episode(dataset: str, n: int, offset: float = 0.0, language: str = "do it")
 
 
 def _hand_built(
-    root: Path, dataset: str, lengths: list[int], goal_rows: tuple[int, ...] = (), **kw
+    root: Path,
+    dataset: str,
+    lengths: list[int],
+    goal_rows: tuple[int, ...] = (),
+    second_env: tuple[int, ...] = (),
+    **kw,
 ) -> Path:
     """A complete dataset folder of hand-built episodes, one shard per two episodes; the
     episodes numbered in ``goal_rows`` are a goal-image row's (no instruction, a recorded goal
-    image of value 200 on each camera)."""
+    image of value 200 on each camera), those in ``second_env`` recorded by the dataset's
+    second env."""
     root.mkdir(parents=True, exist_ok=True)
     ds = get_dataset(dataset)
     shards = []
     eps = [(i, _episode(dataset, n, **kw)) for i, n in enumerate(lengths)]
+    for i in second_env:
+        eps[i][1].env_id = eps[i][1].attrs["env_id"] = ds.env_ids[1]
     for i in goal_rows:
         ep = eps[i][1]
         ep.attrs["language_instruction"] = ""
@@ -294,6 +302,28 @@ def test_mixture_names_and_errors():
     both = get_mixture("head:single_arm,nav").weights
     assert {DATASETS[n].head for n in both} == {"single_arm", "nav"}
     assert sum(both.values()) == pytest.approx(1.0)
+    uncap = get_mixture("task:CrossFormer/ALOHA-Uncap-v0")
+    assert uncap.weights == {"aloha_sim": 1.0}
+    assert uncap.env_ids == {"CrossFormer/ALOHA-Uncap-v0"}
+    assert get_mixture("crossformer_paper").env_ids is None
+    two = get_mixture("task:CrossFormer/ALOHA-Uncap-v0,CrossFormer/WidowX-SpoonOnCloth-v0")
+    assert set(two.weights) == {"aloha_sim", "widowx_sim"}
+    assert two.restricted(["aloha_sim"]).env_ids == two.env_ids
+    with pytest.raises(ValueError, match="no dataset records CrossFormer/Tello"):
+        get_mixture("task:CrossFormer/Tello-Nope-v0")
+
+
+def test_a_task_mixture_keeps_only_its_envs_episodes(tmp_path):
+    ds = get_dataset(FAST)
+    root = _hand_built(tmp_path / FAST, FAST, [6, 7, 8, 9], second_env=(1, 3))
+    mix = Mixture("t", {FAST: 1.0}, frozenset({ds.env_ids[1]}))
+    w = TrainingWindows({FAST: root}, mix, window=2)
+    assert [e[2] for e in w.sources[0].episodes] == [7, 9]
+    assert {w.env_id_of(i) for i in range(len(w))} == {ds.env_ids[1]}
+    assert len(TrainingWindows({FAST: root}, mix, window=2, split="val")) in (7, 9)
+    none = Mixture("t", {FAST: 1.0}, frozenset({ds.env_ids[2]}))
+    with pytest.raises(DatasetError, match=f"no episode recorded by {ds.env_ids[2]}"):
+        TrainingWindows({FAST: root}, none, window=2)
 
 
 # ----- training windows --------------------------------------------------------------------------

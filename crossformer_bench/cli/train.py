@@ -71,7 +71,10 @@ def train_cmd(
         str, typer.Option(help="Model config (see `crossformer-bench configs`).")
     ] = "cpu",
     mixture: Annotated[
-        str, typer.Option(help="crossformer_paper, uniform, head:<head> or single:<dataset>.")
+        str,
+        typer.Option(
+            help="crossformer_paper, uniform, head:<head>, task:<env id> or single:<dataset>."
+        ),
     ] = "crossformer_paper",
     steps: Annotated[int, typer.Option(min=1, help="Total optimizer steps.")] = 20000,
     batch_size: Annotated[int, typer.Option(min=1)] = 32,

@@ -52,10 +52,12 @@ PAPER_MIXTURE = MappingProxyType(
 
 @dataclass(frozen=True)
 class Mixture:
-    """Sampling weights (summing to 1) over sim dataset names."""
+    """Sampling weights (summing to 1) over sim dataset names; ``env_ids``, when set, keeps only
+    the episodes those envs recorded (a per-task policy, as ACT trains one)."""
 
     name: str
     weights: MappingProxyType
+    env_ids: frozenset[str] | None = None
 
     def __post_init__(self):
         total = sum(self.weights.values())
@@ -68,7 +70,8 @@ class Mixture:
         if not kept:
             raise ValueError(f"mixture {self.name!r}: none of its datasets among {sorted(names)}")
         total = sum(kept.values())
-        return Mixture(self.name, MappingProxyType({k: v / total for k, v in kept.items()}))
+        weights = MappingProxyType({k: v / total for k, v in kept.items()})
+        return Mixture(self.name, weights, self.env_ids)
 
 
 def paper_mixture(datasets=None) -> Mixture:
@@ -97,10 +100,12 @@ def uniform_mixture(datasets=None) -> Mixture:
 
 def get_mixture(name: str, datasets=None) -> Mixture:
     """``crossformer_paper``, ``uniform``, ``single:<dataset>`` (one dataset, the paper's
-    single-robot baseline), or ``head:<head>[,<head>...]`` (the paper's weights over the datasets
+    single-robot baseline), ``head:<head>[,<head>...]`` (the paper's weights over the datasets
     of those action heads: ``head:single_arm`` is the single-arm data an Octo-like policy trains
     on, ``head:nav`` the GNM stand-ins of the navigation single-robot baseline,
-    ``head:single_arm,nav`` the aligned-action policy's)."""
+    ``head:single_arm,nav`` the aligned-action policy's), or ``task:<env id>[,<env id>...]``
+    (only the episodes those envs recorded, from the datasets that hold them, at the paper's
+    weights: ``task:CrossFormer/ALOHA-Uncap-v0`` is the Uncap demos alone)."""
     datasets = DATASETS if datasets is None else datasets
     if name == "crossformer_paper":
         return paper_mixture(datasets)
@@ -115,6 +120,17 @@ def get_mixture(name: str, datasets=None) -> Mixture:
         names = [n for n, ds in datasets.items() if ds.head in wanted]
         restricted = paper_mixture(datasets).restricted(names)
         return Mixture(name, restricted.weights)
+    if name.startswith("task:"):
+        wanted = name.removeprefix("task:").split(",")
+        owner = {e: n for n, ds in datasets.items() for e in ds.env_ids}
+        unknown = [e for e in wanted if e not in owner]
+        if unknown:
+            raise ValueError(
+                f"mixture {name!r}: no dataset records {', '.join(unknown)}; recorded env ids: "
+                f"{', '.join(sorted(owner))}"
+            )
+        restricted = paper_mixture(datasets).restricted({owner[e] for e in wanted})
+        return Mixture(name, restricted.weights, frozenset(wanted))
     if name.startswith("single:"):
         ds = name.removeprefix("single:")
         if ds not in datasets:
@@ -124,7 +140,7 @@ def get_mixture(name: str, datasets=None) -> Mixture:
         return Mixture(name, MappingProxyType({ds: 1.0}))
     raise ValueError(
         f"unknown mixture {name!r}; valid: crossformer_paper, uniform, head:<head>, "
-        f"single:<dataset> with <dataset> one of {', '.join(datasets)}"
+        f"task:<env id>, single:<dataset> with <dataset> one of {', '.join(datasets)}"
     )
 
 

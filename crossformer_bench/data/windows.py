@@ -30,7 +30,8 @@ proportion to its mixture weight. A sample for frame ``t`` (the CrossFormer/Octo
   the farthest distance, ``FUTURE_HORIZON``, as ViNT's negative mining labels it, so the head
   learns that a view from elsewhere is far, not only how far ahead a view of this path lies.
 
-``split`` holds out a fixed share of each dataset's episodes (``"val"``) from the rest
+A mixture with ``env_ids`` (``task:<env id>``) keeps only the episodes those envs recorded, before
+the split. ``split`` holds out a fixed share of each dataset's episodes (``"val"``) from the rest
 (``"train"``), chosen by a permutation seeded by the dataset's name, so the split is the same in
 every run and checkpoint selection never sees its own training episodes.
 """
@@ -95,7 +96,12 @@ def split_episodes(name: str, n: int, split: str | None, val_fraction: float) ->
 
 
 def _load_source(
-    name: str, root: Path, verify: bool, split: str | None, val_fraction: float
+    name: str,
+    root: Path,
+    verify: bool,
+    split: str | None,
+    val_fraction: float,
+    env_ids: frozenset[str] | None = None,
 ) -> _Source:
     manifest = read_manifest(root)
     if manifest.get("dataset") != name:
@@ -105,7 +111,10 @@ def _load_source(
     for shard in manifest["shards"]:
         with open_shard(root / shard["file"]) as f:
             for demo, g in f["data"].items():
-                episodes.append((shard["file"], demo, int(g.attrs["num_samples"])))
+                if env_ids is None or str(g.attrs["env_id"]) in env_ids:
+                    episodes.append((shard["file"], demo, int(g.attrs["num_samples"])))
+    if not episodes:
+        raise DatasetError(f"{root}: no episode recorded by {', '.join(sorted(env_ids or ()))}")
     keep = split_episodes(name, len(episodes), split, val_fraction)
     episodes = [episodes[i] for i in keep]
     if not episodes:
@@ -154,7 +163,8 @@ class TrainingWindows(Dataset):
         self.mixture, self.window, self.seed = mixture, window, seed
         self.split = split
         self.sources = [
-            _load_source(n, Path(roots[n]), verify, split, val_fraction) for n in mixture.weights
+            _load_source(n, Path(roots[n]), verify, split, val_fraction, mixture.env_ids)
+            for n in mixture.weights
         ]
         self.weights = [mixture.weights[s.name] for s in self.sources]
         heads = [spec.HEADS[s.embodiment.head] for s in self.sources]

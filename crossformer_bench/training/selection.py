@@ -3,7 +3,8 @@
 Two CrossFormer checkpoints at equal navigation MSE scored 0.98 and 0.63 on ObstacleAvoidance:
 offline action error does not rank policies. A run that keeps its checkpoints
 (``TrainConfig.select_trials``: ``checkpoints/step_<N>/`` at every validation) is scored here,
-each checkpoint on ``trials`` dev episodes of every evaluated row its datasets record, and the
+each checkpoint on ``trials`` dev episodes of every evaluated row its datasets record (those of
+its mixture's env ids, where it names some), and the
 one of the highest mean score (ties: the later step) becomes ``best/``, its ``config.json``
 saying how it was chosen. The dev protocol's seeds are its own, so nothing reported on the
 paper or extended protocol is chosen on its own episodes. Writes ``selection.csv`` (one row per
@@ -29,9 +30,12 @@ SELECTION_FILE = "selection.csv"
 PROTOCOL = "dev"
 
 
-def dataset_rows(datasets: list[str]) -> list[spec.EnvSpec]:
-    """The evaluated, built rows (paper and headroom) that the ``datasets`` record."""
+def dataset_rows(datasets: list[str], env_ids: list[str] | None = None) -> list[spec.EnvSpec]:
+    """The evaluated, built rows (paper and headroom) that the ``datasets`` record, only those
+    of ``env_ids`` when given (a ``task:`` mixture's)."""
     envs = {e for d in datasets if d in DATASETS for e in DATASETS[d].env_ids}
+    if env_ids is not None:
+        envs &= set(env_ids)
     return [s for s in spec.ENVS.values() if s.id in envs and not s.data_only and s.registered]
 
 
@@ -86,7 +90,8 @@ def select_checkpoint(
         )
     from crossformer_bench.policies.checkpoint import read_meta
 
-    rows = dataset_rows(read_meta(ckpts[-1])["datasets"])
+    meta = read_meta(ckpts[-1])
+    rows = dataset_rows(meta["datasets"], meta.get("env_ids"))
     if not rows:
         raise ValueError(f"{run}: its datasets record no evaluated row to score checkpoints on")
     table = []

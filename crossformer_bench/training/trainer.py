@@ -583,6 +583,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         "mixture": cfg.mixture,
         "layout": cfg.layout,
         "mixture_weights": dict(mixture.weights),
+        "env_ids": sorted(mixture.env_ids) if mixture.env_ids else None,
         "init_from": init,
     }
 
