@@ -46,6 +46,10 @@ def test_the_crossformer_checkpoint_ships_on_the_paper_mixture():
     assert meta["mixture"] == "crossformer_paper" and meta["layout"] == "per_head"
 
 
+# Shipped in float32: its float16 export scored FlipPot 0.12, the run's weights 0.19 (LEARNERS).
+FULL_PRECISION = {"convbc_franka": "float32"}
+
+
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_a_shipped_checkpoint_is_the_best_of_its_run(name):
     meta, folder = SHIPPED[name], ASSETS_DIR / name
@@ -67,7 +71,7 @@ def test_a_shipped_checkpoint_is_the_best_of_its_run(name):
     assert int(best["step"]) == meta["step"]
     assert float(best["value"]) == pytest.approx(meta["val_mse"], abs=1e-5)
     assert (folder / "learning_curve.png").read_bytes()[:4] == b"\x89PNG"
-    assert meta["weights_dtype"] == "float16"
+    assert meta["weights_dtype"] == FULL_PRECISION.get(name, "float16")
 
 
 @pytest.mark.parametrize("name,env_id", ROWS)
