@@ -404,6 +404,9 @@ def test_export_errors_are_clear_and_lose_nothing(source, exported, tmp_path):
     assert [p.name for p in kept.iterdir()] == ["notes.txt"]
     with pytest.raises(DatasetError, match="no dataset"):
         export_data(tmp_path, tmp_path / "y")
+    with pytest.raises(DatasetError, match="keeps some envs' episodes only"):
+        export_data(source, tmp_path / "t", mixture="task:CrossFormer/WidowX-SpoonOnCloth-v0")
+    assert not (tmp_path / "t").exists()
     broken = tmp_path / "broken"
     shutil.copytree(source / "widowx_sim", broken)
     shard = broken / "shard_00000.hdf5"

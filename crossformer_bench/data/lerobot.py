@@ -770,6 +770,11 @@ def export_data(
     from crossformer_bench.data.mixture import get_mixture
 
     mix = get_mixture(mixture)
+    if mix.env_ids:
+        raise DatasetError(
+            f"mixture {mixture!r} keeps some envs' episodes only; export-data writes whole "
+            "datasets: name them with single:<dataset> or head:<head>"
+        )
     present = [n for n in mix.weights if n in roots]
     if not present:
         raise DatasetError(
