@@ -14,6 +14,7 @@ from crossformer_bench.training.trainer import single_dataset_run, train
 
 BENCH = Path(__file__).parents[1] / "bench"
 CARROT = "CrossFormer/WidowX-CarrotOnPlate-v0"
+ACT_RUN = BENCH.parent / "leaderboard" / "runs" / "act-cpu-extended"
 # Each script's tiny arguments ("{data}" is a tiny mixture folder) and a line its output has.
 TINY = {
     "action_errors.py": (
@@ -80,6 +81,10 @@ TINY = {
         "4 rollouts",
     ),
     "wheel_contents.py": (["--out", "{data}/wheel.json"], "checkpoints; wrote"),
+    "uncap_headings.py": (
+        ["--data", "{data}/aloha_sim", "--max-episodes", "2", str(ACT_RUN)],
+        "demos in",
+    ),
     "soak.py": (
         ["--cycles", "2", "--steps", "1", "--makes", "2", "--size", "16", CARROT],
         "Carrot",
