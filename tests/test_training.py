@@ -309,6 +309,7 @@ def test_validation_batches_cover_every_head_equally(data):
 
 
 def test_sigterm_saves_the_training_state_and_resume_continues(data, tmp_path):
+    import os
     import signal
     import subprocess
     import sys
@@ -319,14 +320,17 @@ def test_sigterm_saves_the_training_state_and_resume_continues(data, tmp_path):
     cli = str(Path(sys.executable).with_name("crossformer-bench"))
     args = [cli, "train", "--data", str(data), "--out", str(out), "--config", "tiny",
             "--steps", "100000", "--batch-size", "2", "--warmup", "5", "--val-every", "100000",
-            "--workers", "0", "--checkpoint-minutes", "60"]  # fmt: skip
-    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            "--workers", "1", "--checkpoint-minutes", "60"]  # fmt: skip
+    proc = subprocess.Popen(
+        args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
     metrics = out / "metrics.csv"
     deadline = time.time() + 180
     while time.time() < deadline and not (metrics.exists() and metrics.read_text().count("\n") > 2):
         time.sleep(0.2)
-    proc.send_signal(signal.SIGTERM)
-    proc.wait(timeout=60)
+    os.killpg(proc.pid, signal.SIGTERM)  # as a scheduler does: the loader worker gets it too
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in stderr, stderr[-2000:]  # interrupted
     state = json.loads((out / "last/state.json").read_text())
     assert state["step"] >= 50, state
     steps = args.index("--steps") + 1

@@ -390,6 +390,15 @@ def _stop_on_sigterm() -> threading.Event:
     return stop
 
 
+def _loader_worker_ignores_sigterm(_worker_id: int) -> None:
+    """A loader worker leaves SIGTERM to the training process: a scheduler that signals the whole
+    process group would otherwise kill the worker under the step that saves ``last/``, and the
+    run would end in a DataLoader traceback instead of its clean stop."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
 def data_recipe(roots: dict[str, Path]) -> str:
     """A hash of what made each dataset (its generator's version and arguments, env kwargs):
     two machines that ran the same ``generate`` commands get the same one."""
@@ -563,7 +572,13 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     def loader(windows, seed, start, stop, workers):
         sampler = MixtureBatchSampler(windows, cfg.batch_size, cfg.layout, seed, start, stop)
         batches = TrainingBatches(windows, sampler, seed * 7919, cfg.augment)
-        return DataLoader(batches, batch_size=None, num_workers=workers, persistent_workers=False)
+        return DataLoader(
+            batches,
+            batch_size=None,
+            num_workers=workers,
+            persistent_workers=False,
+            worker_init_fn=_loader_worker_ignores_sigterm,
+        )
 
     # The same number of fixed batches of every head (by weight a few batches would miss a
     # head, and the best checkpoint would be picked without it).
