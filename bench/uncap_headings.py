@@ -14,7 +14,6 @@ problem that no model change fixes.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import gymnasium as gym
@@ -22,6 +21,7 @@ import numpy as np
 
 import crossformer_bench.envs  # noqa: F401  (registers the envs)
 from crossformer_bench.data.format import open_shard, read_manifest
+from crossformer_bench.evaluation.runner import read_episodes
 
 UNCAP = "CrossFormer/ALOHA-Uncap-v0"
 BINS = np.array([-0.7, -0.35, 0.0, 0.35, 0.7])
@@ -30,8 +30,7 @@ BINS = np.array([-0.7, -0.35, 0.0, 0.35, 0.7])
 def heading(env, seed: int) -> float:
     """The pen's yaw (rad) after ``reset(seed)``."""
     env.reset(seed=seed)
-    w, x, y, z = env.unwrapped.data.body("pen").xquat
-    return float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    return env.unwrapped.body_yaw("pen")
 
 
 def by_bin(headings, scores) -> list[tuple[float, int]]:
@@ -60,7 +59,7 @@ def main() -> None:
     labels = " | ".join(f"[{lo:+.2f}, {hi:+.2f})" for lo, hi in zip(BINS, BINS[1:], strict=False))
     print(f"pen heading (rad): {labels}")
     for run in args.runs:
-        episodes = [json.loads(line) for line in (run / "episodes.jsonl").open()]
+        episodes, _ = read_episodes(run / "episodes.jsonl")
         episodes = [e for e in episodes if e["env_id"] == UNCAP][: args.max_episodes]
         h = [heading(env, int(e["seed"])) for e in episodes]
         cells = " | ".join(f"{s:.0f}/{n}" for s, n in by_bin(h, [e["score"] for e in episodes]))

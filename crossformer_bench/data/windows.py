@@ -113,8 +113,8 @@ def _load_source(
             for demo, g in f["data"].items():
                 if env_ids is None or str(g.attrs["env_id"]) in env_ids:
                     episodes.append((shard["file"], demo, int(g.attrs["num_samples"])))
-    if not episodes:
-        raise DatasetError(f"{root}: no episode recorded by {', '.join(sorted(env_ids or ()))}")
+    if env_ids is not None and not episodes:
+        raise DatasetError(f"{root}: no episode recorded by {', '.join(sorted(env_ids))}")
     keep = split_episodes(name, len(episodes), split, val_fraction)
     episodes = [episodes[i] for i in keep]
     if not episodes:
