@@ -38,6 +38,7 @@ report: $(STAMP)
 		"Single-Robot=$(RUNS)/single-robot-nav-extended,$(RUNS)/single-robot-go1-extended,$(RUNS)/single-robot-aloha-extended,$(RUNS)/single-robot-widowx-extended,$(RUNS)/single-robot-franka-extended" \
 		"Best Prior=$(RUNS)/vint-cpu-extended,$(RUNS)/act-cpu-extended,$(RUNS)/octo-small-widowx-extended,$(RUNS)/octo-small-franka-extended" \
 		"ViNT, own localizer=$(RUNS)/vint-cpu-localizer-extended" \
+		"ACT, per task=$(RUNS)/act-uncap-extended" \
 		"Yang et al.=$(RUNS)/aligned-cpu-extended" \
 		"Conv BC=$(RUNS)/convbc-aloha-extended,$(RUNS)/convbc-widowx-extended,$(RUNS)/convbc-franka-extended" \
 		--out leaderboard/report
