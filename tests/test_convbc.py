@@ -210,6 +210,13 @@ def test_select_trials_ships_the_checkpoint_of_the_best_dev_success(widowx_run, 
     result = CliRunner().invoke(app, ["select", str(run), "--trials", "2"])
     assert result.exit_code == 0, result.output
     assert "best/: step" in result.output
+    result = CliRunner().invoke(app, ["select", str(run), "--trials", "2", "--skip", spoon[0]])
+    assert result.exit_code == 0, result.output
+    chosen = load_checkpoint(run / "best").meta["selected_by"]
+    assert chosen["skipped"] == spoon and len(chosen["rows"]) == 3
+    assert spoon[0] not in chosen["rows"]
+    result = CliRunner().invoke(app, ["select", str(run), "--skip", "CrossFormer/Go1-Walk-v0"])
+    assert result.exit_code == 1 and "does not score: CrossFormer/Go1-Walk-v0" in result.output
     empty = tmp_path / "empty"
     empty.mkdir()
     result = CliRunner().invoke(app, ["select", str(empty)])

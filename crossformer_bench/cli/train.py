@@ -202,12 +202,18 @@ def select_cmd(
     run: Annotated[Path, typer.Argument(exists=True, help="A run folder with checkpoints/.")],
     trials: Annotated[int, typer.Option(min=2, help="Dev-protocol episodes a row.")] = 8,
     workers: Annotated[int, typer.Option(min=1, help="Parallel evaluation workers.")] = 1,
+    skip: Annotated[
+        list[str] | None,
+        typer.Option(help="Env id of a row not to score (repeatable), e.g. a long Go1 row."),
+    ] = None,
 ) -> None:
     """Score a run's kept checkpoints on the dev protocol; the best becomes RUN/best/."""
     from crossformer_bench.training.selection import select_checkpoint
 
     try:
-        choice = select_checkpoint(run, trials, workers=workers, progress=console.print)
+        choice = select_checkpoint(
+            run, trials, workers=workers, progress=console.print, skip=tuple(skip or ())
+        )
     except (ValueError, FileNotFoundError) as e:
         err_console.print(f"[red]error:[/] {e}")
         raise typer.Exit(1) from None

@@ -79,9 +79,11 @@ def select_checkpoint(
     workers: int = 1,
     envs_per_worker: int = 4,
     progress=print,
+    skip: tuple[str, ...] = (),
 ) -> dict[str, Any]:
     """Score every kept checkpoint of ``run`` on the dev protocol and make the best ``best/``
-    (see the module docstring); returns the choice."""
+    (see the module docstring); returns the choice. ``skip`` leaves rows out (env ids), e.g.
+    Go1-Walk, whose dev episodes are 25 minutes of simulation each."""
     run = Path(run)
     ckpts = kept_checkpoints(run)
     if not ckpts:
@@ -92,6 +94,13 @@ def select_checkpoint(
 
     meta = read_meta(ckpts[-1])
     rows = dataset_rows(meta["datasets"], meta.get("env_ids"))
+    unknown = sorted(set(skip) - {r.id for r in rows})
+    if unknown:
+        raise ValueError(
+            f"{run}: --skip names rows it does not score: {', '.join(unknown)} "
+            f"(its rows: {', '.join(r.id for r in rows)})"
+        )
+    rows = [r for r in rows if r.id not in skip]
     if not rows:
         raise ValueError(f"{run}: its datasets record no evaluated row to score checkpoints on")
     table = []
@@ -116,6 +125,7 @@ def select_checkpoint(
         "protocol": PROTOCOL,
         "trials_per_row": trials,
         "rows": [r.id for r in rows],
+        "skipped": sorted(skip),
         "step": step,
         "score": round(mean, 4),
         "candidates": len(table),
