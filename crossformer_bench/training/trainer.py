@@ -29,6 +29,7 @@ import csv
 import json
 import math
 import os
+import signal
 import threading
 import time
 from dataclasses import asdict, dataclass
@@ -382,8 +383,6 @@ def _stop_on_sigterm() -> threading.Event:
     as Ctrl-C does: the training state is saved to ``last/`` first, so ``--resume`` loses
     nothing. The handler only sets the returned event; the loop stops at the end of its step
     (an exception raised from inside a torch or I/O call could leave a lock held)."""
-    import signal
-
     stop = threading.Event()
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, lambda signum, frame: stop.set())
@@ -394,8 +393,6 @@ def _loader_worker_ignores_sigterm(_worker_id: int) -> None:
     """A loader worker leaves SIGTERM to the training process: a scheduler that signals the whole
     process group would otherwise kill the worker under the step that saves ``last/``, and the
     run would end in a DataLoader traceback instead of its clean stop."""
-    import signal
-
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
 
 
