@@ -175,30 +175,33 @@ def test_convbc_refuses_other_checkpoints_heads_and_image_sizes(widowx_run):
 
 def test_select_trials_ships_the_checkpoint_of_the_best_dev_success(widowx_run, tmp_path):
     """With ``select_trials`` every validation keeps a checkpoint, each is scored on the dev
-    protocol's seeds over the dataset's four WidowX rows, and ``best/`` is the winner, saying so;
-    ``select`` reruns the choice from the kept episodes."""
+    protocol's seeds over the dataset's WidowX rows (less ``select_skip``'s), and ``best/`` is
+    the winner, saying so; ``select`` reruns the choice from the kept episodes."""
     import csv
 
     from crossformer_bench.policies.checkpoint import load_checkpoint
     from crossformer_bench.training.selection import dataset_rows, kept_checkpoints
 
-    cfg = TrainConfig(
-        **{**widowx_run.__dict__, "out": str(tmp_path / "run"), "steps": 4, "val_every": 2}
-        | {"select_trials": 2}
-    )
-    run = train(cfg)
+    spoon = ["CrossFormer/WidowX-SpoonOnCloth-v0"]
+    base = {**widowx_run.__dict__, "steps": 4, "val_every": 2, "select_trials": 2}
+    go1 = TrainConfig(**base | {"out": str(tmp_path / "go1"), "select_skip": ("Go1-Walk",)})
+    with pytest.raises(ValueError, match="does not score: Go1-Walk"):
+        train(go1)  # refused before training, nothing written
+    assert not (tmp_path / "go1" / "run.json").exists()
+    run = train(TrainConfig(**base | {"out": str(tmp_path / "run"), "select_skip": tuple(spoon)}))
     assert [p.name for p in kept_checkpoints(run)] == ["step_000002", "step_000004"]
     rows = dataset_rows(["widowx_sim"])
     assert len(rows) == 4 and {r.embodiment for r in rows} == {"WidowX"}
-    spoon = ["CrossFormer/WidowX-SpoonOnCloth-v0"]
     assert [r.id for r in dataset_rows(["widowx_sim", "aloha_sim"], spoon)] == spoon
     assert load_checkpoint(run / "best").meta["env_ids"] is None
     with (run / "selection.csv").open() as f:
         table = list(csv.DictReader(f))
-    assert len(table) == 2 * 4 and {r["trials"] for r in table} == {"2"}
-    means = {s: sum(float(r["score"]) for r in table if r["step"] == s) / 4 for s in ("2", "4")}
+    assert len(table) == 2 * 3 and {r["trials"] for r in table} == {"2"}
+    assert spoon[0] not in {r["env_id"] for r in table}
+    means = {s: sum(float(r["score"]) for r in table if r["step"] == s) / 3 for s in ("2", "4")}
     chosen = load_checkpoint(run / "best").meta
     assert chosen["selected_by"]["protocol"] == "dev"
+    assert chosen["selected_by"]["skipped"] == spoon
     assert chosen["step"] == max((m, int(s)) for s, m in means.items())[1]
     episodes = (run / "selection" / "step_000002" / "episodes.jsonl").read_text().splitlines()
     seeds = sorted({json.loads(e)["seed"] for e in episodes})
@@ -210,6 +213,8 @@ def test_select_trials_ships_the_checkpoint_of_the_best_dev_success(widowx_run, 
     result = CliRunner().invoke(app, ["select", str(run), "--trials", "2"])
     assert result.exit_code == 0, result.output
     assert "best/: step" in result.output
+    chosen = load_checkpoint(run / "best").meta["selected_by"]
+    assert chosen["skipped"] == [] and len(chosen["rows"]) == 4
     result = CliRunner().invoke(app, ["select", str(run), "--trials", "2", "--skip", spoon[0]])
     assert result.exit_code == 0, result.output
     chosen = load_checkpoint(run / "best").meta["selected_by"]

@@ -137,6 +137,12 @@ def train_cmd(
             "success on this many dev-protocol episodes a row (not the lowest validation MSE).",
         ),
     ] = None,
+    select_skip: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="Env id of a row that choice does not score (repeatable), e.g. a long Go1 row."
+        ),
+    ] = None,
     set_: Annotated[
         list[str] | None,
         typer.Option(
@@ -174,6 +180,7 @@ def train_cmd(
             continue_from=None if continue_from is None else str(continue_from),
             model_overrides=overrides,
             select_trials=select_trials,
+            select_skip=tuple(select_skip or ()),
             augment=augment,
             task_conditioning=task_conditioning,
             weight_decay=weight_decay,

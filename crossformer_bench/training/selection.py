@@ -39,6 +39,27 @@ def dataset_rows(datasets: list[str], env_ids: list[str] | None = None) -> list[
     return [s for s in spec.ENVS.values() if s.id in envs and not s.data_only and s.registered]
 
 
+def rows_to_score(
+    where: str | Path,
+    datasets: list[str],
+    env_ids: list[str] | None = None,
+    skip: tuple[str, ...] = (),
+) -> list[spec.EnvSpec]:
+    """The rows checkpoints are scored on: ``dataset_rows`` less ``skip``; a skipped id the run
+    would not score is a clear error (raised before training, too, by the trainer)."""
+    rows = dataset_rows(datasets, env_ids)
+    unknown = sorted(set(skip) - {r.id for r in rows})
+    if unknown:
+        raise ValueError(
+            f"{where}: --skip names rows it does not score: {', '.join(unknown)} "
+            f"(its rows: {', '.join(r.id for r in rows)})"
+        )
+    rows = [r for r in rows if r.id not in skip]
+    if not rows:
+        raise ValueError(f"{where}: its datasets record no evaluated row to score checkpoints on")
+    return rows
+
+
 def kept_checkpoints(run: str | Path) -> list[Path]:
     """The run's kept checkpoints, oldest first."""
     folder = Path(run) / CHECKPOINTS
@@ -93,16 +114,7 @@ def select_checkpoint(
     from crossformer_bench.policies.checkpoint import read_meta
 
     meta = read_meta(ckpts[-1])
-    rows = dataset_rows(meta["datasets"], meta.get("env_ids"))
-    unknown = sorted(set(skip) - {r.id for r in rows})
-    if unknown:
-        raise ValueError(
-            f"{run}: --skip names rows it does not score: {', '.join(unknown)} "
-            f"(its rows: {', '.join(r.id for r in rows)})"
-        )
-    rows = [r for r in rows if r.id not in skip]
-    if not rows:
-        raise ValueError(f"{run}: its datasets record no evaluated row to score checkpoints on")
+    rows = rows_to_score(run, meta["datasets"], meta.get("env_ids"), skip)
     table = []
     for ckpt in ckpts:
         per_row = score_checkpoint(

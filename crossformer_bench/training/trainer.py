@@ -77,6 +77,7 @@ NOT_IDENTITY = (
     "device",
     "out",
     "select_trials",
+    "select_skip",
     "continue_from",
 )
 
@@ -121,6 +122,9 @@ class TrainConfig:
     # the highest success on this many ``dev`` episodes a row (``training.selection``) instead
     # of the lowest validation MSE.
     select_trials: int | None = None
+    # Rows (env ids) that choice leaves out, e.g. the Go1 ones (a dev episode that walks is
+    # 25 minutes of simulation).
+    select_skip: tuple[str, ...] = ()
     # Go on, in a new run folder, from a copy of another machine's ``continue/`` (same run).
     continue_from: str | None = None
 
@@ -484,6 +488,11 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             f"the {cfg.policy} model ({cfg.config}) has no head for {', '.join(headless)} "
             f"(its heads: {', '.join(model_cfg.heads)}); train it on a mixture of those heads"
         )
+    if cfg.select_skip:
+        from crossformer_bench.training.selection import rows_to_score
+
+        env_ids = sorted(mixture.env_ids) if mixture.env_ids else None
+        rows_to_score(f"--mixture {cfg.mixture}", list(roots), env_ids, cfg.select_skip)
     conditioning = {"task_conditioning": cfg.task_conditioning}
     train_windows = TrainingWindows(
         roots, mixture, window=model_cfg.data_window, seed=cfg.seed, split="train", **conditioning
@@ -706,6 +715,11 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     if cfg.select_trials:
         from crossformer_bench.training.selection import select_checkpoint
 
-        choice = select_checkpoint(out, cfg.select_trials, workers=min(2, os.cpu_count() or 1))
+        choice = select_checkpoint(
+            out,
+            cfg.select_trials,
+            workers=min(2, os.cpu_count() or 1),
+            skip=tuple(cfg.select_skip),
+        )
         print(f"best/: step {choice['step']}, {choice['by']} {choice['score']}")
     return out
