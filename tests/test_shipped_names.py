@@ -109,7 +109,7 @@ def test_checkpoints_lists_every_shipped_one_with_its_board_scores(tmp_path):
     assert result.exit_code == 0, result.output
     for name in shipped_checkpoints():
         assert name in result.output
-    assert "crossformer (default)" in result.output and "3.09M" in result.output
+    assert "crossformer (default)" in result.output and "5.54M" in result.output
     scores = board_scores()
     assert scores is not None and any(s.startswith("paper: ") for s in scores["crossformer_cpu"])
     assert "Board scores" in result.output
