@@ -488,10 +488,10 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             f"the {cfg.policy} model ({cfg.config}) has no head for {', '.join(headless)} "
             f"(its heads: {', '.join(model_cfg.heads)}); train it on a mixture of those heads"
         )
+    env_ids = sorted(mixture.env_ids) if mixture.env_ids else None
     if cfg.select_skip:
         from crossformer_bench.training.selection import rows_to_score
 
-        env_ids = sorted(mixture.env_ids) if mixture.env_ids else None
         rows_to_score(f"--mixture {cfg.mixture}", list(roots), env_ids, cfg.select_skip)
     conditioning = {"task_conditioning": cfg.task_conditioning}
     train_windows = TrainingWindows(
@@ -604,7 +604,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         "mixture": cfg.mixture,
         "layout": cfg.layout,
         "mixture_weights": dict(mixture.weights),
-        "env_ids": sorted(mixture.env_ids) if mixture.env_ids else None,
+        "env_ids": env_ids,
         "init_from": init,
     }
 
