@@ -92,7 +92,7 @@ def test_groups_resume_and_go_through_the_worker_backend(monkeypatch, tmp_path):
     monkeypatch.setattr(runner, "run_jobs", serial)
     out = tmp_path / "three"
     three = evaluate([TOY_SPEC], cfg, out, workers=2, envs_per_worker=3)
-    assert units == [[0, 1, 2], [3, 4, 5], [6]]
+    assert units == [[0, 1, 2], [3, 4], [5, 6]]
     assert _strip(three) == _strip(one)
     kept = [e for e in _lines(out) if e["seed"] not in (1, 4, 5)]
     (out / EPISODES_FILE).write_text("".join(json.dumps(e) + "\n" for e in kept))
@@ -149,6 +149,14 @@ def test_group_jobs_cuts_each_env_into_groups_of_k():
         [(SPOON, 2), (SPOON, 3)],
         [(SPOON, 4)],
     ]
+
+
+def test_group_jobs_splits_an_env_evenly():
+    cfg = RunConfig("scripted", "paper", trials=10)
+    jobs = [runner.Job(s, seed, cfg) for s, seed in plan([ENVS[CARROT]], get_protocol("paper"), 10)]
+    assert [len(g) for g in group_jobs(jobs, 8)] == [5, 5]
+    assert [len(g) for g in group_jobs(jobs, 3)] == [3, 3, 2, 2]
+    assert [j.seed for g in group_jobs(jobs, 4) for j in g] == list(range(10))
 
 
 # -- (b), (c) act_batch over learned policies --------------------------------------------------

@@ -341,11 +341,19 @@ def _run_jobs(
 
 
 def group_jobs(jobs: Sequence[Job], k: int) -> list[list[Job]]:
-    """The jobs, in order, cut into groups of up to ``k`` consecutive jobs of the same env."""
+    """The jobs, in order, cut into groups of up to ``k`` consecutive jobs of the same env, an
+    env's groups as even as can be (10 jobs at ``k`` 8 are 5 + 5, not 8 + 2, so one long row does
+    not wait on a single worker)."""
     groups = []
     for _, same in groupby(jobs, key=lambda job: job.spec):
         same = list(same)
-        groups.extend(same[i : i + k] for i in range(0, len(same), k))
+        n = -(-len(same) // k)
+        size, extra = divmod(len(same), n)
+        start = 0
+        for i in range(n):
+            end = start + size + (i < extra)
+            groups.append(same[start:end])
+            start = end
     return groups
 
 
