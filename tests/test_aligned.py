@@ -43,6 +43,25 @@ def test_navigation_reads_through_the_manipulation_slot_and_head():
     torch.testing.assert_close(model.predict(arm)["single_arm"][..., :2], out["nav"])
 
 
+def test_stacked_frames_and_the_arm_window_read_both_settings():
+    # The cpu config stacks two workspace frames and gives the arm head one timestep; a
+    # navigation row, read through that slot and head, gets the same.
+    torch.manual_seed(0)
+    config = get_config("tiny", stack={"workspace": 2}, head_window={"single_arm": 1})
+    model = AlignedModel(config).eval()
+    nav = example_batch(config, "LoCoBot", batch_size=2)
+    arm = example_batch(config, "WidowX", batch_size=2)
+    assert model.predict(nav)["nav"].shape == (2, 1, 4, 2)
+    assert model.predict(arm)["single_arm"].shape == (2, 1, 4, 7)
+    # Only the last two frames count: earlier ones leave the chunks as they are.
+    old = {**nav, "observation": {**nav["observation"]}}
+    old["observation"]["image_nav"] = nav["observation"]["image_nav"].clone()
+    old["observation"]["image_nav"][:, :-2] = 0
+    torch.testing.assert_close(model.predict(old)["nav"], model.predict(nav)["nav"])
+    old["observation"]["image_nav"][:, -2] = 0
+    assert not torch.allclose(model.predict(old)["nav"], model.predict(nav)["nav"])
+
+
 def test_trains_on_both_heads_and_runs_an_episode(tmp_path):
     data = tmp_path / "data"
     generate(GenerateConfig("widowx_sim", 2, image_size=16), data / "widowx_sim")

@@ -5,7 +5,9 @@ where a manipulation row's workspace view goes (the workspace encoder, FiLM and 
 for both). One action space: every row reads out through the single-arm head (7-D, chunk 4),
 and a navigation row's 2-D waypoint is its first two dimensions (the end effector's x and y),
 the rest unused. No embodiment-specific head: ``predict`` gives each asked head its slice of
-the one output. The loss is the shared masked L1 over each row's own dimensions.
+the one output, every row read as the shared head reads its window (the slot's stacked frames,
+the single-arm head's timesteps). The loss is the shared masked L1 over each row's own
+dimensions.
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ class AlignedModel(CrossFormerModel):
         keys = [k for k in (SLOT, *self.proprio_keys) if k in obs]
         if not all_groups:
             keys = [k for k in keys if bool(obs["pad_mask_dict"][k].any())]
+        merged = self.frames(merged, keys, [SHARED_HEAD])
         out = self.transformer(*self.tokenize(merged, keys, [SHARED_HEAD]))
         chunks = self.action_heads[SHARED_HEAD](out[readout_group(SHARED_HEAD)])
         return {h: chunks[..., : spec.HEADS[h].action_dim] for h in heads}

@@ -202,12 +202,17 @@ class CrossFormerModel(nn.Module):
         timesteps of the window."""
         keys, present = self.active(batch, all_groups)
         heads = present if heads is None else heads
+        batch = self.frames(batch, keys, heads)
+        out = self.transformer(*self.tokenize(batch, keys, heads))
+        return {h: self.action_heads[h](out[readout_group(h)]) for h in heads}
+
+    def frames(self, batch: dict, keys: list[str], heads: list[str]) -> dict:
+        """``batch`` as the tokenizers read it: the views of ``keys`` with their frames stacked
+        (``config.stack``), cut to the longest window of ``heads``."""
         batch = stack_frames(
             batch, {k: self.config.stack_of(VIEWS[k].encoder) for k in keys if k in VIEWS}
         )
-        batch = last_steps(batch, max(self.config.window_of(h) for h in heads))
-        out = self.transformer(*self.tokenize(batch, keys, heads))
-        return {h: self.action_heads[h](out[readout_group(h)]) for h in heads}
+        return last_steps(batch, max(self.config.window_of(h) for h in heads))
 
     def forward(self, batch: dict, all_groups: bool = False) -> tuple[torch.Tensor, dict]:
         """The masked L1 loss (``policies.losses``), each head's weighted by its share of the
