@@ -220,6 +220,13 @@ def test_select_trials_ships_the_checkpoint_of_the_best_dev_success(widowx_run, 
     chosen = load_checkpoint(run / "best").meta["selected_by"]
     assert chosen["skipped"] == spoon and len(chosen["rows"]) == 3
     assert spoon[0] not in chosen["rows"]
+    result = CliRunner().invoke(app, ["select", str(run), "--trials", "2", "--since", "3"])
+    assert result.exit_code == 0, result.output
+    chosen = load_checkpoint(run / "best").meta
+    assert chosen["step"] == 4 and chosen["selected_by"]["candidates"] == 1
+    assert chosen["selected_by"]["since"] == 3
+    result = CliRunner().invoke(app, ["select", str(run), "--since", "5"])
+    assert result.exit_code == 1 and "no kept checkpoint at or after step 5" in result.output
     result = CliRunner().invoke(app, ["select", str(run), "--skip", "CrossFormer/Go1-Walk-v0"])
     assert result.exit_code == 1 and "does not score: CrossFormer/Go1-Walk-v0" in result.output
     empty = tmp_path / "empty"

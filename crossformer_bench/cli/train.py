@@ -213,13 +213,21 @@ def select_cmd(
         list[str] | None,
         typer.Option(help="Env id of a row not to score (repeatable), e.g. a long Go1 row."),
     ] = None,
+    since: Annotated[
+        int, typer.Option(min=0, help="Score only the checkpoints from this step on.")
+    ] = 0,
 ) -> None:
     """Score a run's kept checkpoints on the dev protocol; the best becomes RUN/best/."""
     from crossformer_bench.training.selection import select_checkpoint
 
     try:
         choice = select_checkpoint(
-            run, trials, workers=workers, progress=console.print, skip=tuple(skip or ())
+            run,
+            trials,
+            workers=workers,
+            progress=console.print,
+            skip=tuple(skip or ()),
+            since=since,
         )
     except (ValueError, FileNotFoundError) as e:
         err_console.print(f"[red]error:[/] {e}")

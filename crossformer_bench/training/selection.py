@@ -101,15 +101,23 @@ def select_checkpoint(
     envs_per_worker: int = 4,
     progress=print,
     skip: tuple[str, ...] = (),
+    since: int = 0,
 ) -> dict[str, Any]:
     """Score every kept checkpoint of ``run`` on the dev protocol and make the best ``best/``
     (see the module docstring); returns the choice. ``skip`` leaves rows out (env ids), e.g.
-    Go1-Walk, whose dev episodes are 25 minutes of simulation each."""
+    Go1-Walk, whose dev episodes are 25 minutes of simulation each; ``since`` leaves out the
+    checkpoints before that step (a long run's early ones, which cost as much to score)."""
     run = Path(run)
     ckpts = kept_checkpoints(run)
     if not ckpts:
         raise FileNotFoundError(
             f"{run}: no kept checkpoints ({CHECKPOINTS}/step_*); train with select_trials set"
+        )
+    last = ckpts[-1]
+    ckpts = [c for c in ckpts if int(c.name[5:]) >= since]
+    if not ckpts:
+        raise ValueError(
+            f"{run}: no kept checkpoint at or after step {since} (the last: {last.name})"
         )
     from crossformer_bench.policies.checkpoint import read_meta
 
@@ -138,6 +146,7 @@ def select_checkpoint(
         "trials_per_row": trials,
         "rows": [r.id for r in rows],
         "skipped": sorted(skip),
+        "since": since,
         "step": step,
         "score": round(mean, 4),
         "candidates": len(table),
