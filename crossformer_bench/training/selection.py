@@ -60,11 +60,16 @@ def rows_to_score(
     return rows
 
 
+def checkpoint_step(ckpt: Path) -> int:
+    """The step of a kept checkpoint ``step_<N>``."""
+    return int(ckpt.name[5:])
+
+
 def kept_checkpoints(run: str | Path) -> list[Path]:
     """The run's kept checkpoints, oldest first."""
     folder = Path(run) / CHECKPOINTS
     found = [p for p in folder.glob("step_*") if p.is_dir() and p.name[5:].isdigit()]
-    return sorted(found, key=lambda p: int(p.name[5:]))
+    return sorted(found, key=checkpoint_step)
 
 
 def score_checkpoint(
@@ -114,7 +119,7 @@ def select_checkpoint(
             f"{run}: no kept checkpoints ({CHECKPOINTS}/step_*); train with select_trials set"
         )
     last = ckpts[-1]
-    ckpts = [c for c in ckpts if int(c.name[5:]) >= since]
+    ckpts = [c for c in ckpts if checkpoint_step(c) >= since]
     if not ckpts:
         raise ValueError(
             f"{run}: no kept checkpoint at or after step {since} (the last: {last.name})"
@@ -129,7 +134,7 @@ def select_checkpoint(
             ckpt, rows, trials, run / "selection" / ckpt.name, workers, envs_per_worker
         )
         mean = sum(per_row.values()) / len(per_row)
-        step = int(ckpt.name[5:])
+        step = checkpoint_step(ckpt)
         table.append((mean, step, ckpt, per_row))
         progress(f"{ckpt.name}: dev mean {mean:.3f} over {len(rows)} rows x {trials} trials")
     mean, step, ckpt, per_row = max(table, key=lambda t: (t[0], t[1]))
