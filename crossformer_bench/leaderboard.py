@@ -445,9 +445,10 @@ def add(
     ``load``), or when a row repeats an entry (``_entry``) already on the board or reuses a
     submission name, or when the board would grow past its limits. ``replace`` first drops the
     board's rows of the file's entries instead (a rerun of a reference policy after an env
-    changed). A row whose fingerprint is not today's for its protocol, env and image size (an
-    env's ranges or scene changed since it was recorded, or it has none) is refused unless
-    ``stale`` keeps it, marked stale by ``show`` and ``report``.
+    changed; a rerun of some of a submission's rows keeps its name, as long as its policy and
+    checkpoint are the same). A row whose fingerprint is not today's for its protocol, env and
+    image size (an env's ranges or scene changed since it was recorded, or it has none) is
+    refused unless ``stale`` keeps it, marked stale by ``show`` and ``report``.
     The board is written through a temp file and a rename, so it is never half written, and left
     byte-identical on any refusal."""
     path = Path(path)
@@ -457,7 +458,12 @@ def add(
         mine = {_entry(r) for r in rows}
         existing = [r for r in existing if _entry(r) not in mine]
     taken = {_entry(r): r["submission"] for r in existing}
-    names = {r["submission"] for r in existing}
+    ours = {(r["submission"], r["policy"], r["checkpoint"]) for r in rows} if replace else set()
+    names = {
+        r["submission"]
+        for r in existing
+        if (r["submission"], r["policy"], r["checkpoint"]) not in ours
+    }
     errors, seen = [], {}
     for row in rows:
         line = row["line"]

@@ -188,6 +188,23 @@ def test_replace_swaps_the_rows_of_a_rerun_and_nothing_else(tmp_path, board):
     ]
 
 
+def test_a_rerun_of_some_rows_keeps_its_submission_name_and_no_one_else_can_take_it(
+    tmp_path, board
+):
+    add(_file(tmp_path, _row("r", "random"), _row("r", "random", env=CARROT), name="r1.csv"), board)
+    one = _file(tmp_path, _row("r", "random", env=CARROT, score="0"), name="r2.csv")
+    with pytest.raises(SubmissionError, match="submission name 'r' is taken"):
+        add(one, board)
+    assert add(one, board, replace=True) == 1
+    rows = [(r["submission"], r["env_id"], r["score"]) for r in read_board(board)]
+    assert rows[2:] == [("r", SPOON, 0.75), ("r", CARROT, 0.0)]
+    before = _snapshot(board)
+    other = _file(tmp_path, _row("r", "mean-action", env=UNCAP, score="0.1", trials="10"), name="r3.csv")
+    with pytest.raises(SubmissionError, match="submission name 'r' is taken"):
+        add(other, board, replace=True)
+    assert _snapshot(board) == before
+
+
 def test_two_checkpoints_of_one_policy_are_two_entries_and_one_checkpoint_is_one(tmp_path, board):
     cf = _row("cf", "crossformer", checkpoint="assets/crossformer_cpu")
     add(_file(tmp_path, cf, name="cf.csv"), board)

@@ -217,6 +217,45 @@ def test_references_refuses_an_unknown_policy_and_suite(tmp_path):
     assert "go1" in result.output
 
 
+def test_references_stale_reruns_only_the_stale_reference_rows(tmp_path, monkeypatch):
+    from crossformer_bench.cli import leaderboard as board_cli
+
+    spoon, uncap = "CrossFormer/WidowX-SpoonOnCloth-v0", "CrossFormer/ALOHA-Uncap-v0"
+    board = tmp_path / "board"
+    board.mkdir()
+    header = ",".join(leaderboard.COLUMNS)
+
+    def row(sub, policy, env, fingerprint):
+        cells = dict(
+            submission=sub, policy=policy, env_id=env, protocol="paper", metric="success",
+            trials="12" if env == spoon else "10", score="0", image_size="128",
+            benchmark_version="0.1.0", date="2026-12-16", fingerprint=fingerprint,
+        )  # fmt: skip
+        return ",".join(cells.get(c, "") for c in leaderboard.COLUMNS)
+
+    today = {e: leaderboard.current_fingerprint(
+        {"protocol": "paper", "env_id": e, "image_size": 128, "benchmark_version": "0.1.0"}
+    ) for e in (spoon, uncap)}  # fmt: skip
+    rows = [
+        row("random-paper-paper", "random", spoon, today[spoon]),
+        row("random-paper-paper", "random", uncap, "0" * 12),
+        row("mine", "scripted", uncap, "0" * 12),  # stale, but not a reference's
+    ]
+    (board / "board.csv").write_text("\n".join([header, *rows]) + "\n")
+    calls = []
+    monkeypatch.setattr(board_cli, "evaluate_and_print", lambda *a, **kw: calls.append((a, kw)))
+    monkeypatch.setattr(board_cli, "add_to_board", lambda *a, **kw: 1)
+    monkeypatch.chdir(tmp_path)
+    result = _run("references", "--stale", "--board", str(board))
+    assert result.exit_code == 0, result.output
+    assert [(a, kw["protocol"], kw["name"]) for a, kw in calls] == [
+        (("random", [uncap]), "paper", "random-paper-paper")
+    ]
+    (board / "board.csv").write_text("\n".join([header, rows[0]]) + "\n")
+    result = _run("references", "--stale", "--board", str(board))
+    assert result.exit_code == 0 and "no stale reference rows" in result.output
+
+
 def test_mlp_needs_a_checkpoint_and_crossformer_refuses_a_foreign_one(tmp_path):
     result = _run("evaluate", "--policy", "mlp", "--suite", "paper")  # it ships no checkpoint
     assert result.exit_code != 0 and "needs a --checkpoint" in result.output

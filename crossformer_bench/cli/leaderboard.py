@@ -3,6 +3,7 @@ reference rows."""
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 from typing import Annotated
 
@@ -97,9 +98,20 @@ def references_cmd(
     ] = None,
     workers: Annotated[int, typer.Option(min=1, help="Parallel worker processes.")] = 1,
     board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
+    stale: Annotated[
+        bool,
+        typer.Option(
+            "--stale",
+            help="Rerun only the board's stale reference rows (recorded on another version of "
+            "their env), each under its own submission; --protocol and --suite are not used.",
+        ),
+    ] = False,
 ) -> None:
     """Run the reference policies (random, mean-action, replay, expert) on a suite and put their
     rows on the board, replacing older rows of theirs: the columns every results table shows."""
+    if stale:
+        refresh_stale_references(board, workers, policies)
+        return
     if suite not in SUITES:
         raise typer.BadParameter(f"unknown suite {suite!r}; valid:{valid(SUITES)}")
     unknown = [p for p in policies or () if p not in REFERENCE_POLICIES]
@@ -114,3 +126,35 @@ def references_cmd(
         evaluate_and_print(policy, [suite], protocol=protocol, out=out, workers=workers, name=name)
         n = add_to_board(out / "submission.csv", board, replace=True)
         console.print(f"{policy}: {n} rows on {board / leaderboard.BOARD_FILE}")
+
+
+def stale_references(rows: list[dict]) -> dict[tuple[str, str, str], list[dict]]:
+    """The board's stale reference rows grouped by (submission, policy, protocol)."""
+    stale: dict[tuple[str, str, str], list[dict]] = {}
+    for r in rows:
+        if r["policy"] in REFERENCE_POLICIES and leaderboard.is_stale(r, ENVS):
+            stale.setdefault((r["submission"], r["policy"], r["protocol"]), []).append(r)
+    return stale
+
+
+def refresh_stale_references(board: Path, workers: int, policies: list[str] | None) -> None:
+    """Rerun each stale reference row on today's env and replace it, keeping its submission."""
+    try:
+        rows = leaderboard.read_board(board, ENVS)
+    except leaderboard.SubmissionError as e:
+        err_console.print(f"[red]the board is broken:[/] {e}", highlight=False)
+        raise typer.Exit(1) from None
+    todo = {k: v for k, v in stale_references(rows).items() if not policies or k[1] in policies}
+    if not todo:
+        console.print(f"no stale reference rows on {board / leaderboard.BOARD_FILE}")
+        return
+    for (name, policy, protocol), stale_rows in todo.items():
+        env_ids = [r["env_id"] for r in stale_rows]
+        today = "".join(leaderboard.current_fingerprint(r, ENVS) for r in stale_rows)
+        # one folder per set of today's versions: a crashed refresh resumes, a later one is new
+        tag = hashlib.sha256(today.encode()).hexdigest()[:8]
+        out = Path("results") / "references" / f"{name}-refresh-{tag}"
+        console.print(f"{name}: rerunning {policy} on {', '.join(env_ids)} ({protocol})")
+        evaluate_and_print(policy, env_ids, protocol=protocol, out=out, workers=workers, name=name)
+        n = add_to_board(out / "submission.csv", board, replace=True)
+        console.print(f"{policy}: {n} rows replaced on {board / leaderboard.BOARD_FILE}")
