@@ -199,7 +199,8 @@ def test_a_rerun_of_some_rows_keeps_its_submission_name_and_no_one_else_can_take
     rows = [(r["submission"], r["env_id"], r["score"]) for r in read_board(board)]
     assert rows[2:] == [("r", SPOON, 0.75), ("r", CARROT, 0.0)]
     before = _snapshot(board)
-    other = _file(tmp_path, _row("r", "mean-action", env=UNCAP, score="0.1", trials="10"), name="r3.csv")
+    other = _row("r", "mean-action", env=UNCAP, score="0.1", trials="10")
+    other = _file(tmp_path, other, name="r3.csv")
     with pytest.raises(SubmissionError, match="submission name 'r' is taken"):
         add(other, board, replace=True)
     assert _snapshot(board) == before

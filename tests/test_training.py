@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 
 import gymnasium as gym
 import numpy as np
@@ -77,7 +78,7 @@ def test_training_writes_a_run_folder_and_picks_the_best_checkpoint(run):
     assert "put the carrot on the plate" in language.cache
 
 
-def test_resume_continues_and_refuses_another_run(run):
+def test_resume_continues_and_refuses_another_run(run, capsys):
     from dataclasses import replace
     from pathlib import Path
 
@@ -88,7 +89,9 @@ def test_resume_continues_and_refuses_another_run(run):
         train(replace(run, lr=1e-3, steps=25), resume=True)
     with (out / "metrics.csv").open("a") as f:  # what a run killed after its last checkpoint logged
         f.write("23,99.0,train,loss,123\n")
+    capsys.readouterr()
     train(replace(run, steps=25), resume=True)
+    assert re.search(r"resuming .* at step \d+ from last/", capsys.readouterr().out)
     state = json.loads((out / "last/state.json").read_text())
     assert state["step"] == 25
     rows = list(csv.DictReader((out / "metrics.csv").open()))

@@ -537,6 +537,11 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     if resume:
         state = _load_state(out / "last", model, optimizer, scheduler)
         init = run_meta.get("init_from")
+        print(
+            f"resuming {out} at step {state['step']} from last/ after "
+            f"{state.get('wall_s', 0.0) / 60:.1f} minutes of training: weights, AdamW moments, "
+            "schedule"
+        )
     else:
         if cfg.continue_from:
             record = read_continuation(cfg.continue_from, cfg, roots)
