@@ -196,8 +196,14 @@ def test_lr_schedule_warms_up_then_decays_as_rsqrt():
     assert f(99) == pytest.approx(1.0) and f(399) == pytest.approx(0.5)
     flat = lr_lambda(100, "constant")
     assert flat(49) == pytest.approx(0.5) and flat(99) == flat(10_000) == 1.0
+    down = lr_lambda(100, "linear", 1100)
+    assert down(49) == pytest.approx(0.5) and down(99) == pytest.approx(1.0)
+    assert down(599) == pytest.approx(0.5, abs=1e-3) and 0 < down(1099) < 2e-3
+    assert down(1100) == 0.0
     with pytest.raises(ValueError, match="schedule"):
         TrainConfig(out="x", data="y", schedule="cosine")
+    with pytest.raises(ValueError, match="past the warmup"):
+        TrainConfig(out="x", data="y", schedule="linear", steps=100, warmup=100)
     with pytest.raises(ValueError, match="task_conditioning"):
         TrainConfig(out="x", data="y", task_conditioning="oracle")
     with pytest.raises(ValueError, match="weight_decay"):

@@ -81,7 +81,11 @@ def train_cmd(
     lr: Annotated[float, typer.Option(min=0.0, help="Peak learning rate.")] = 3e-4,
     warmup: Annotated[int, typer.Option(min=0, help="Linear warmup steps.")] = 1000,
     schedule: Annotated[
-        str, typer.Option(help="After warmup: rsqrt (the paper's decay) or constant.")
+        str,
+        typer.Option(
+            help="After warmup: rsqrt (the paper's decay), constant, or linear (to 0 at --steps: "
+            "a cooldown from a constant run's weights, with --init-from)."
+        ),
     ] = "rsqrt",
     layout: Annotated[
         str, typer.Option(help="per_head (one head a batch) or padded (every group a sample).")

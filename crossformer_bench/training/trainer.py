@@ -149,6 +149,11 @@ class TrainConfig:
             raise ValueError(
                 f"TrainConfig.schedule = {self.schedule!r}: must be one of {SCHEDULES}"
             )
+        if self.schedule == "linear" and self.steps <= self.warmup:
+            raise ValueError(
+                f"TrainConfig.schedule = 'linear' decays to 0 at steps ({self.steps}): it must "
+                f"be past the warmup ({self.warmup})"
+            )
         if self.warmup < 0 or self.lr <= 0 or self.workers < 0:
             raise ValueError("TrainConfig: warmup and workers must be >= 0 and lr > 0")
         if self.select_trials is not None and self.select_trials < 2:
@@ -191,18 +196,24 @@ def single_dataset_run(
     )
 
 
-SCHEDULES = ("rsqrt", "constant")
+SCHEDULES = ("rsqrt", "constant", "linear")
 
 
-def lr_lambda(warmup: int, schedule: str = "rsqrt"):
+def lr_lambda(warmup: int, schedule: str = "rsqrt", steps: int | None = None):
     """Linear warmup to 1, then ``sqrt(warmup / step)`` (``rsqrt``: the paper's reciprocal square
-    root) or 1 (``constant``: a run cut by ``max_minutes`` has no known end to anneal to)."""
+    root), 1 (``constant``: a run cut by ``max_minutes`` has no known end to anneal to) or a
+    straight line to 0 at ``steps`` (``linear``: the decay phase of a warmup-stable-decay run, a
+    cooldown started ``--init-from`` a constant-rate run's weights)."""
 
     def f(step: int) -> float:
         s = step + 1
         if warmup and s < warmup:
             return s / warmup
-        return 1.0 if schedule == "constant" else math.sqrt(max(warmup, 1) / s)
+        if schedule == "constant":
+            return 1.0
+        if schedule == "linear":
+            return min(1.0, max(0.0, (steps - step) / (steps - warmup + 1)))
+        return math.sqrt(max(warmup, 1) / s)
 
     return f
 
@@ -530,7 +541,9 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         ],
         lr=cfg.lr,
     )
-    scheduler = torch.optim.lr_scheduler.LambdaLR(optimizer, lr_lambda(cfg.warmup, cfg.schedule))
+    scheduler = torch.optim.lr_scheduler.LambdaLR(
+        optimizer, lr_lambda(cfg.warmup, cfg.schedule, cfg.steps)
+    )
     state = {"step": 0, "best_val_mse": None, "best_step": None, "wall_s": 0.0}
     init = None  # where the weights started: run.json's record, kept in every checkpoint
     continued = None
