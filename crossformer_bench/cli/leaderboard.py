@@ -64,6 +64,15 @@ def add_to_board(file: Path, board: Path, replace: bool, stale: bool = False) ->
         raise typer.Exit(1) from None
 
 
+def read_board_or_exit(board: Path) -> list[dict]:
+    """``leaderboard.read_board``; a board it refuses is printed and exits 1."""
+    try:
+        return leaderboard.read_board(board, ENVS)
+    except leaderboard.SubmissionError as e:
+        err_console.print(f"[red]the board is broken:[/] {e}", highlight=False)
+        raise typer.Exit(1) from None
+
+
 def leaderboard_show_cmd(
     board: Annotated[Path, typer.Option(help="The board folder.")] = leaderboard.BOARD,
     format: Annotated[str, typer.Option("--format", help="md or csv.")] = "md",
@@ -71,11 +80,7 @@ def leaderboard_show_cmd(
     """The board sorted by overall average, with the per-embodiment averages the paper reports."""
     if format not in ("md", "csv"):
         raise typer.BadParameter(f"format must be md or csv, got {format!r}", param_hint="--format")
-    try:
-        rows = leaderboard.read_board(board, ENVS)
-    except leaderboard.SubmissionError as e:
-        err_console.print(f"[red]the board is broken:[/] {e}", highlight=False)
-        raise typer.Exit(1) from None
+    rows = read_board_or_exit(board)
     if not rows:
         console.print(f"{board / leaderboard.BOARD_FILE}: no submissions yet")
         return
@@ -139,11 +144,7 @@ def stale_references(rows: list[dict]) -> dict[tuple[str, str, str], list[dict]]
 
 def refresh_stale_references(board: Path, workers: int, policies: list[str] | None) -> None:
     """Rerun each stale reference row on today's env and replace it, keeping its submission."""
-    try:
-        rows = leaderboard.read_board(board, ENVS)
-    except leaderboard.SubmissionError as e:
-        err_console.print(f"[red]the board is broken:[/] {e}", highlight=False)
-        raise typer.Exit(1) from None
+    rows = read_board_or_exit(board)
     todo = {k: v for k, v in stale_references(rows).items() if not policies or k[1] in policies}
     if not todo:
         console.print(f"no stale reference rows on {board / leaderboard.BOARD_FILE}")
