@@ -436,3 +436,25 @@ def test_generators_draw_the_stand_in_arms_instruction_per_seed(tmp_path):
     with open_shard(tmp_path / "k" / shard_name(0)) as f:
         instructions = {g.attrs["language_instruction"] for g in f["data"].values()}
     assert len(instructions) > 1 and all(i.endswith("in the bin") for i in instructions)
+
+
+def test_scaled_mixture_multiplies_the_named_weights_and_keeps_the_rest():
+    paper = get_mixture("crossformer_paper").weights
+    scaled = get_mixture("scaled:widowx_sim=3,franka_sim=3").weights
+    assert set(scaled) == set(paper)
+    assert sum(scaled.values()) == pytest.approx(1.0)
+    assert scaled["widowx_sim"] / scaled["aloha_sim"] == pytest.approx(
+        3 * paper["widowx_sim"] / paper["aloha_sim"]
+    )
+    assert scaled["locobot_sim"] / scaled["go1_sim"] == pytest.approx(
+        paper["locobot_sim"] / paper["go1_sim"]
+    )
+    for bad, match in [
+        ("scaled:bogus=2", "is not <dataset>=<factor>"),
+        ("scaled:widowx_sim", "is not <dataset>=<factor>"),
+        ("scaled:widowx_sim=0", "must be a positive number"),
+        ("scaled:widowx_sim=x", "must be a positive number"),
+        ("scaled:widowx_sim=nan", "must be a positive number"),
+    ]:
+        with pytest.raises(ValueError, match=match):
+            get_mixture(bad)

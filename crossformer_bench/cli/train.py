@@ -73,7 +73,8 @@ def train_cmd(
     mixture: Annotated[
         str,
         typer.Option(
-            help="crossformer_paper, uniform, head:<head>, task:<env id> or single:<dataset>."
+            help="crossformer_paper, uniform, head:<head>, task:<env id>, "
+            "scaled:<dataset>=<factor> or single:<dataset>."
         ),
     ] = "crossformer_paper",
     steps: Annotated[int, typer.Option(min=1, help="Total optimizer steps.")] = 20000,

@@ -98,14 +98,39 @@ def uniform_mixture(datasets=None) -> Mixture:
     return Mixture("uniform", MappingProxyType({k: 1.0 / len(datasets) for k in datasets}))
 
 
+def scaled_mixture(name: str, datasets=None) -> Mixture:
+    """``scaled:widowx_sim=3,franka_sim=3``: the paper's weights, the named datasets' multiplied."""
+    datasets = DATASETS if datasets is None else datasets
+    factors = {}
+    for item in name.removeprefix("scaled:").split(","):
+        ds, sep, factor = item.partition("=")
+        if not sep or ds not in datasets:
+            raise ValueError(
+                f"mixture {name!r}: {item!r} is not <dataset>=<factor> with <dataset> one of "
+                f"{', '.join(datasets)}"
+            )
+        try:
+            factors[ds] = float(factor)
+        except ValueError:
+            factors[ds] = float("nan")
+        if not factors[ds] > 0 or factors[ds] == float("inf"):
+            raise ValueError(f"mixture {name!r}: the factor of {ds} must be a positive number")
+    raw = {k: v * factors.get(k, 1.0) for k, v in paper_mixture(datasets).weights.items()}
+    total = sum(raw.values())
+    return Mixture(name, MappingProxyType({k: v / total for k, v in raw.items()}))
+
+
 def get_mixture(name: str, datasets=None) -> Mixture:
     """``crossformer_paper``, ``uniform``, ``single:<dataset>`` (one dataset, the paper's
     single-robot baseline), ``head:<head>[,<head>...]`` (the paper's weights over the datasets
     of those action heads: ``head:single_arm`` is the single-arm data an Octo-like policy trains
     on, ``head:nav`` the GNM stand-ins of the navigation single-robot baseline,
-    ``head:single_arm,nav`` the aligned-action policy's), or ``task:<env id>[,<env id>...]``
+    ``head:single_arm,nav`` the aligned-action policy's), ``task:<env id>[,<env id>...]``
     (only the episodes those envs recorded, from the datasets that hold them, at the paper's
-    weights: ``task:CrossFormer/ALOHA-Uncap-v0`` is the Uncap demos alone)."""
+    weights: ``task:CrossFormer/ALOHA-Uncap-v0`` is the Uncap demos alone), or
+    ``scaled:<dataset>=<factor>[,...]`` (the paper's weights with those datasets' multiplied by
+    the factors, renormalised: a later stage of training that gives some embodiments more of the
+    batches without dropping the others)."""
     datasets = DATASETS if datasets is None else datasets
     if name == "crossformer_paper":
         return paper_mixture(datasets)
@@ -131,6 +156,8 @@ def get_mixture(name: str, datasets=None) -> Mixture:
             )
         restricted = paper_mixture(datasets).restricted({owner[e] for e in wanted})
         return Mixture(name, restricted.weights, frozenset(wanted))
+    if name.startswith("scaled:"):
+        return scaled_mixture(name, datasets)
     if name.startswith("single:"):
         ds = name.removeprefix("single:")
         if ds not in datasets:
@@ -140,7 +167,8 @@ def get_mixture(name: str, datasets=None) -> Mixture:
         return Mixture(name, MappingProxyType({ds: 1.0}))
     raise ValueError(
         f"unknown mixture {name!r}; valid: crossformer_paper, uniform, head:<head>, "
-        f"task:<env id>, single:<dataset> with <dataset> one of {', '.join(datasets)}"
+        f"task:<env id>, scaled:<dataset>=<factor>, single:<dataset> with <dataset> one of "
+        f"{', '.join(datasets)}"
     )
 
 
