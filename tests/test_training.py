@@ -418,3 +418,17 @@ def test_first_action_mse_names_each_dimension_and_skips_the_padded():
     assert out["dim/single_arm/gripper"] == 0.0  # row 0's error is padded away
     with pytest.raises(ValueError, match="action names"):
         spec.HeadSpec("bad", "", 3, 1, ("x",))
+
+
+def test_sigterm_interrupts_the_end_of_run_selection_and_the_handler_comes_back():
+    import os
+    import signal
+
+    from crossformer_bench.training.trainer import _sigterm_interrupts
+
+    before = signal.getsignal(signal.SIGTERM)
+    with pytest.raises(KeyboardInterrupt, match="SIGTERM"), _sigterm_interrupts():
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):  # the handler runs between bytecodes, not inside os.kill
+            pass
+    assert signal.getsignal(signal.SIGTERM) is before

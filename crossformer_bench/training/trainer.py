@@ -25,11 +25,13 @@ moments started afresh (they are twice the weights; the log says so).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
 import os
 import signal
+import sys
 import threading
 import time
 from dataclasses import asdict, dataclass
@@ -404,6 +406,26 @@ def _stop_on_sigterm() -> threading.Event:
     return stop
 
 
+@contextlib.contextmanager
+def _sigterm_interrupts():
+    """Inside, SIGTERM raises ``KeyboardInterrupt`` at once (the default action would kill the
+    process without ending its evaluation workers): for the end-of-run checkpoint selection,
+    which holds no training state to save and would otherwise ignore the flag the loop's
+    handler sets."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt("SIGTERM")
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def _loader_worker_ignores_sigterm(_worker_id: int) -> None:
     """A loader worker leaves SIGTERM to the training process: a scheduler that signals the whole
     process group would otherwise kill the worker under the step that saves ``last/``, and the
@@ -733,11 +755,20 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
     if cfg.select_trials:
         from crossformer_bench.training.selection import select_checkpoint
 
-        choice = select_checkpoint(
-            out,
-            cfg.select_trials,
-            workers=min(2, os.cpu_count() or 1),
-            skip=tuple(cfg.select_skip),
-        )
+        try:
+            with _sigterm_interrupts():
+                choice = select_checkpoint(
+                    out,
+                    cfg.select_trials,
+                    workers=min(2, os.cpu_count() or 1),
+                    skip=tuple(cfg.select_skip),
+                )
+        except KeyboardInterrupt:
+            print(
+                f"checkpoint selection stopped: best/ is the best by validation MSE; "
+                f"`crossformer-bench select {out}` scores the kept checkpoints",
+                file=sys.stderr,
+            )
+            raise
         print(f"best/: step {choice['step']}, {choice['by']} {choice['score']}")
     return out
