@@ -210,6 +210,21 @@ def test_lr_schedule_warms_up_then_decays_as_rsqrt():
         TrainConfig(out="x", data="y", weight_decay=-0.1)
 
 
+def test_a_linear_run_resumes_only_to_the_steps_its_decay_ends_at():
+    from dataclasses import replace
+
+    from crossformer_bench.training.trainer import identity_diff
+
+    linear = TrainConfig(out="x", data="y", schedule="linear", steps=4000, warmup=200)
+    longer = TrainConfig(out="x", data="y", schedule="linear", steps=6000, warmup=200)
+    assert identity_diff(linear.identity(), longer.identity()) == ["steps: 4000 there, 6000 now"]
+    old_record = {k: v for k, v in linear.identity().items() if k != "steps"}
+    assert identity_diff(old_record, longer.identity()) == []
+    flat = TrainConfig(out="x", data="y", schedule="constant", steps=4000)
+    assert "steps" not in flat.identity()
+    assert identity_diff(flat.identity(), replace(flat, steps=9).identity()) == []
+
+
 def test_augmentation_keeps_shapes_and_range_and_treats_time_alike():
     g = torch.Generator().manual_seed(0)
     frame = torch.randint(0, 256, (2, 1, 16, 16, 3), dtype=torch.uint8)

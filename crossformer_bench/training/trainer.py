@@ -165,12 +165,22 @@ class TrainConfig:
 
     def identity(self) -> dict[str, Any]:
         """What a resumed run must share with the run it continues (all but ``NOT_IDENTITY``:
-        how long it runs, the logging cadence, the workers, the device and the folder)."""
+        how long it runs, the logging cadence, the workers, the device and the folder). Under
+        the ``linear`` schedule ``steps`` is where the rate reaches 0, so it belongs."""
         d = asdict(self)
         for k in NOT_IDENTITY:
-            d.pop(k)
+            if not (k == "steps" and self.schedule == "linear"):
+                d.pop(k)
         d["model_overrides"] = [list(p) for p in self.model_overrides]
         return json.loads(json.dumps(d))  # as run.json holds it (tuples read back as lists)
+
+
+def identity_diff(found: dict, wanted: dict) -> list[str]:
+    """``config_diff`` of two run identities; a linear run recorded before ``steps`` was part
+    of its identity is compared without it."""
+    if "steps" not in found:
+        wanted = {k: v for k, v in wanted.items() if k != "steps"}
+    return config_diff(found, wanted)
 
 
 def single_dataset_run(
@@ -460,7 +470,7 @@ def read_continuation(path: str | Path, cfg: TrainConfig, roots: dict[str, Path]
     except json.JSONDecodeError as e:
         raise ValueError(f"{path / CONTINUE_FILE}: not JSON ({e})") from None
     wanted = {k: v for k, v in cfg.identity().items() if k not in CONTINUE_FREE}
-    diff = config_diff(record.get("identity", {}), wanted)
+    diff = identity_diff(record.get("identity", {}), wanted)
     if diff:
         raise ValueError(f"{path}: --continue-from a different run ({'; '.join(diff)})")
     recipe = data_recipe(roots)
@@ -505,7 +515,7 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
         if not (out / "last").exists():
             raise FileNotFoundError(f"{out}: nothing to resume (no last/ checkpoint)")
         run_meta = json.loads(run_file.read_text())
-        diff = config_diff(run_meta.get("identity", {}), cfg.identity())
+        diff = identity_diff(run_meta.get("identity", {}), cfg.identity())
         if diff:
             raise ValueError(f"{run_file}: --resume with a different run ({'; '.join(diff)})")
     elif run_file.exists():
