@@ -447,3 +447,49 @@ def test_sigterm_interrupts_the_end_of_run_selection_and_the_handler_comes_back(
         for _ in range(1000):  # the handler runs between bytecodes, not inside os.kill
             pass
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_the_policy_wrapper_acts_as_the_training_path_on_recorded_frames(run):
+    """Fed an episode's recorded frames, the evaluation wrapper gives the chunk the trainer's
+    batch gives, though it builds only its embodiment's inputs (the mixture's other cameras and
+    proprio are absent, not zeros with their masks off) and keeps its own history."""
+    from crossformer_bench.data.windows import collate_windows
+    from crossformer_bench.training.batching import to_model_batch
+    from crossformer_bench.training.trainer import mixture_roots
+
+    best = f"{run.out}/best"
+    ckpt, model = CrossFormerPolicy.load_model(best)
+    roots, mixture = mixture_roots(run.data, run.mixture)
+    windows = TrainingWindows(
+        roots, mixture, window=model.config.data_window, seed=1, verify=False,
+        task_conditioning="protocol",
+    )  # fmt: skip
+    si = [s.name for s in windows.sources].index("widowx_sim")
+    frames = [i for i, (s, e, _) in enumerate(windows._index) if s == si and e == 0]
+    env_id = windows.env_id_of(frames[0])
+    env = gym.make(env_id, image_size=model.config.image_size)
+    policy = CrossFormerPolicy(env, best)
+    assert "proprio_quadruped" in windows[frames[0]]["observation"]  # the Go1's, masked off
+    group = windows._group(si, 0)
+    for t in (0, 1, 3, len(frames) - 1):
+        sample = windows[frames[t]]
+        assert windows._index[frames[t]][2] == t
+        batch = to_model_batch(collate_windows([sample]), ckpt.language, torch.device("cpu"))
+        with torch.no_grad():
+            want = model.predict(batch, heads=["single_arm"])["single_arm"][0, -1]
+        mask = sample["task"]["pad_mask_dict"]
+        task = {spec.LANGUAGE_INSTRUCTION: sample["task"][spec.LANGUAGE_INSTRUCTION]}
+        task |= {cam: sample["task"][cam] for cam in policy.cameras if mask[cam]}
+        policy.reset(task, seed=0)
+        for f in range(t + 1):
+            policy.observe({cam: group["obs"][cam][f] for cam in policy.cameras})
+        wrapped = policy._batch()
+        assert set(wrapped["observation"]) == {
+            "image_primary",
+            "pad_mask_dict",
+            "timestep_pad_mask",
+        }
+        with torch.no_grad():
+            got = model.predict(wrapped, heads=["single_arm"])["single_arm"][0, -1]
+        torch.testing.assert_close(got, want[: got.shape[0]], rtol=0, atol=1e-6)
+    env.close()
