@@ -9,6 +9,7 @@ Zero-shot embodiments never enter a mixture.
 
 from __future__ import annotations
 
+import math
 from collections import defaultdict
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -112,8 +113,8 @@ def scaled_mixture(name: str, datasets=None) -> Mixture:
         try:
             factors[ds] = float(factor)
         except ValueError:
-            factors[ds] = float("nan")
-        if not factors[ds] > 0 or factors[ds] == float("inf"):
+            factors[ds] = math.nan
+        if not (math.isfinite(factors[ds]) and factors[ds] > 0):
             raise ValueError(f"mixture {name!r}: the factor of {ds} must be a positive number")
     raw = {k: v * factors.get(k, 1.0) for k, v in paper_mixture(datasets).weights.items()}
     total = sum(raw.values())
