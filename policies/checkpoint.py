@@ -55,6 +55,13 @@ class Checkpoint:
         return self.meta["model_config"]
 
 
+def training_wall_s(meta: dict[str, Any]) -> float:
+    """A checkpoint's training wall time with that of the checkpoint it was ``--init-from`` (a
+    cooldown's own minutes are a small part of what made it); 0 where neither is recorded."""
+    init = meta.get("init_from") or {}
+    return float(meta.get("train_wall_s") or 0) + float(init.get("train_wall_s") or 0)
+
+
 def _read_json(path: Path, what: str) -> Any:
     try:
         return json.loads(path.read_text(encoding="utf-8"))

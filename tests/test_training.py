@@ -370,7 +370,7 @@ def test_sigterm_saves_the_training_state_and_resume_continues(data, tmp_path):
 def test_init_from_starts_at_a_checkpoints_weights_and_refuses_another_config(run, tmp_path):
     from dataclasses import replace
 
-    from crossformer_bench.policies.checkpoint import load_checkpoint
+    from crossformer_bench.policies.checkpoint import load_checkpoint, training_wall_s
     from crossformer_bench.policies.crossformer.configuration import get_config
     from crossformer_bench.policies.crossformer.modeling import CrossFormerModel
     from crossformer_bench.training.trainer import init_weights
@@ -390,6 +390,13 @@ def test_init_from_starts_at_a_checkpoints_weights_and_refuses_another_config(ru
     meta = json.loads((out / "best" / "config.json").read_text())
     assert meta["init_from"]["step"] == ckpt.meta["step"]
     assert json.loads((out / "run.json").read_text())["init_from"]["path"] == best
+    # Its training time counts the checkpoint's it went on from, and that one's in turn.
+    assert meta["init_from"]["train_wall_s"] == pytest.approx(ckpt.meta["train_wall_s"], abs=0.1)
+    assert training_wall_s(meta) == pytest.approx(meta["train_wall_s"] + ckpt.meta["train_wall_s"])
+    again = tmp_path / "again"
+    train(replace(run, out=str(again), steps=2, val_every=2, init_from=f"{out}/best"))
+    twice = json.loads((again / "best" / "config.json").read_text())
+    assert twice["init_from"]["train_wall_s"] == pytest.approx(training_wall_s(meta), abs=0.1)
 
 
 def test_a_time_budget_stops_the_run_validated_and_is_not_part_of_its_identity(data, tmp_path):

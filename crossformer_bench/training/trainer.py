@@ -48,7 +48,12 @@ from crossformer_bench.data.format import DatasetError, dataset_roots, read_mani
 from crossformer_bench.data.mixture import get_mixture
 from crossformer_bench.data.windows import TASK_CONDITIONING, TrainingWindows, collate_windows
 from crossformer_bench.fileio import atomic_dir, atomic_write, config_diff
-from crossformer_bench.policies.checkpoint import load_checkpoint, load_weights, save_checkpoint
+from crossformer_bench.policies.checkpoint import (
+    load_checkpoint,
+    load_weights,
+    save_checkpoint,
+    training_wall_s,
+)
 from crossformer_bench.policies.language import LanguageEncoder
 from crossformer_bench.policies.losses import first_action_mse
 from crossformer_bench.training.batching import (
@@ -343,6 +348,9 @@ def truncate_metrics(path: Path, step: int) -> None:
         atomic_write(path, "".join(keep))
 
 
+LEGEND_MAX_LINES = 16
+
+
 def plot_learning_curve(out: Path) -> Path:
     """``learning_curve.png`` from ``metrics.csv``: train loss, validation MSE and the first
     action's validation MSE per dimension, per step."""
@@ -373,8 +381,10 @@ def plot_learning_curve(out: Path) -> Path:
     axes[1].set(title="validation action MSE (normalised)", xlabel="step", yscale="log")
     axes[2].set(title="validation MSE of the first action, per dimension", xlabel="step")
     for ax in axes:
-        if ax.lines:
+        if 0 < len(ax.lines) <= LEGEND_MAX_LINES:
             ax.legend(fontsize=7)
+        elif ax.lines:  # a legend of every dimension of four heads would hide the plot
+            ax.set_title(f"{ax.get_title()} ({len(ax.lines)} lines: metrics.csv)", fontsize=9)
         ax.grid(alpha=0.3)
     fig.tight_layout()
     path = out / "learning_curve.png"
@@ -487,7 +497,8 @@ def read_continuation(path: str | Path, cfg: TrainConfig, roots: dict[str, Path]
 
 def init_weights(model, path: str, policy: str, model_config: dict) -> dict[str, Any]:
     """Load checkpoint ``path``'s weights into ``model``, whose config must be the checkpoint's;
-    returns what ``run.json`` records of it (path, step, validation MSE, weights' sha256)."""
+    returns what ``run.json`` records of it (path, step, validation MSE, weights' sha256, and
+    the training wall time behind it, its own ``--init-from``'s included)."""
     ckpt = load_checkpoint(path, policy)
     diff = config_diff(ckpt.model_config, json.loads(json.dumps(model_config)))
     if diff:
@@ -495,7 +506,8 @@ def init_weights(model, path: str, policy: str, model_config: dict) -> dict[str,
             f"{path}: --init-from a checkpoint of another model config ({'; '.join(diff)})"
         )
     load_weights(model, ckpt)
-    return {k: ckpt.meta.get(k) for k in ("step", "val_mse", "model_sha256")} | {"path": path}
+    record = {k: ckpt.meta.get(k) for k in ("step", "val_mse", "model_sha256")}
+    return record | {"train_wall_s": round(training_wall_s(ckpt.meta), 1), "path": path}
 
 
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
