@@ -28,6 +28,7 @@ from safetensors import safe_open
 
 from crossformer_bench.evaluation.protocol import PROTOCOLS
 from crossformer_bench.leaderboard import read_board, render_board
+from crossformer_bench.policies.checkpoint import training_wall_s
 from crossformer_bench.spec import (
     EMBODIMENTS,
     ENVS,
@@ -133,9 +134,9 @@ def checkpoint_table(assets: Path = ROOT / "assets") -> str:
             f"`{c['policy']}`, `{c['policy_config']}`",
             _parameters(folder / "model.safetensors"),
             f"`{c['mixture']}`",
-            str(c["step"]),
+            str(c["step"]) + (f" (from {init['step']})" if (init := c.get("init_from")) else ""),
             f"{c['val_mse']:.3f}",
-            _minutes(c["train_wall_s"]),
+            _minutes(training_wall_s(c)),
             f"[{page[1]}]({page[0]})" if page else "",
         ])  # fmt: skip
     return _md(head, body)
