@@ -62,6 +62,12 @@ def training_wall_s(meta: dict[str, Any]) -> float:
     return float(meta.get("train_wall_s") or 0) + float(init.get("train_wall_s") or 0)
 
 
+def training_time(meta: dict[str, Any]) -> str:
+    """``training_wall_s`` as people read it ("14 h 15 min", "42 min"), the same in every table."""
+    minutes = round(training_wall_s(meta) / 60)
+    return f"{minutes // 60} h {minutes % 60} min" if minutes >= 60 else f"{minutes} min"
+
+
 def _read_json(path: Path, what: str) -> Any:
     try:
         return json.loads(path.read_text(encoding="utf-8"))

@@ -47,7 +47,7 @@ def checkpoints_table(board: Path | None = None) -> tuple[Table, str]:
     from; `checkpoints` prints them and the packaging docs show them as printed."""
     from crossformer_bench import checkpoints as shipped
     from crossformer_bench.leaderboard import BOARD, BOARD_FILE, SubmissionError
-    from crossformer_bench.policies.checkpoint import training_wall_s
+    from crossformer_bench.policies.checkpoint import training_time
 
     board_file = (board or BOARD) / BOARD_FILE
     try:
@@ -71,7 +71,6 @@ def checkpoints_table(board: Path | None = None) -> tuple[Table, str]:
         data = c.meta.get("mixture", "")
         if len(c.datasets) > 1:
             data += f" ({len(c.datasets)} datasets)"
-        minutes = round(training_wall_s(c.meta) / 60)
         init_step = (c.meta.get("init_from") or {}).get("step")
         table.add_row(
             c.name,
@@ -79,7 +78,7 @@ def checkpoints_table(board: Path | None = None) -> tuple[Table, str]:
             c.config,
             f"{c.parameters() / 1e6:.2f}M",
             data,
-            (f"{minutes // 60} h {minutes % 60} min" if minutes >= 60 else f"{minutes} min")
+            training_time(c.meta)
             + f", {c.meta.get('step', '?')} steps"
             + (f" from step {init_step}" if init_step is not None else ""),
             "\n".join((scores or {}).get(c.name, [])) or ("none" if scores is not None else "-"),

@@ -28,7 +28,7 @@ from safetensors import safe_open
 
 from crossformer_bench.evaluation.protocol import PROTOCOLS
 from crossformer_bench.leaderboard import read_board, render_board
-from crossformer_bench.policies.checkpoint import training_wall_s
+from crossformer_bench.policies.checkpoint import training_time
 from crossformer_bench.spec import (
     EMBODIMENTS,
     ENVS,
@@ -115,11 +115,6 @@ def _parameters(weights: Path) -> str:
     return f"{n / 1e6:.2f}M"
 
 
-def _minutes(seconds: float) -> str:
-    minutes = round(seconds / 60)
-    return f"{minutes // 60} h {minutes % 60} min" if minutes >= 60 else f"{minutes} min"
-
-
 def checkpoint_table(assets: Path = ROOT / "assets") -> str:
     """Every shipped checkpoint of a learned policy, from its ``config.json`` and weights."""
     head = ["checkpoint", "policy, config", "parameters", "data (`--mixture`)", "step",
@@ -136,7 +131,7 @@ def checkpoint_table(assets: Path = ROOT / "assets") -> str:
             f"`{c['mixture']}`",
             str(c["step"]) + (f" (from {init['step']})" if (init := c.get("init_from")) else ""),
             f"{c['val_mse']:.3f}",
-            _minutes(training_wall_s(c)),
+            training_time(c),
             f"[{page[1]}]({page[0]})" if page else "",
         ])  # fmt: skip
     return _md(head, body)
