@@ -80,6 +80,7 @@ TINY = {
         ["--out", "{data}/digests.json", "--max-steps", "2", "--size", "16", CARROT],
         "4 rollouts",
     ),
+    "row_floors.py": (["--out", "{data}/floors.json", "convbc_widowx"], "layer shapes; floors"),
     "wheel_contents.py": (["--out", "{data}/wheel.json"], "checkpoints; wrote"),
     "uncap_headings.py": (
         ["--data", "{data}/aloha_sim", "--max-episodes", "2", str(ACT_RUN)],
