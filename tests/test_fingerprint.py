@@ -4,6 +4,9 @@ what does not; run.json records them and a run refuses episodes of a changed env
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ from toy_env import TOY_ID
 from crossformer_bench import spec
 from crossformer_bench.evaluation import fingerprint
 from crossformer_bench.evaluation.fingerprint import env_description, row_fingerprint
+from crossformer_bench.evaluation.machine import machine_info
 from crossformer_bench.evaluation.runner import RunConfigMismatch
 
 UNCAP = "CrossFormer/ALOHA-Uncap-v0"
@@ -36,6 +40,27 @@ def test_every_row_has_its_own_stable_fingerprint(fresh):
     assert row_fingerprint("extended", UNCAP, 64, benchmark_version="9.9") != prints[UNCAP]
     with pytest.raises(ValueError, match="unknown env id"):
         row_fingerprint("extended", "CrossFormer/Nope-v0", 64)
+
+
+def test_fingerprints_do_not_depend_on_the_cpus_blas_kernels(fresh):
+    """A constant computed by BLAS or LAPACK (an inverse) takes its last bits from the CPU's
+    kernels: OpenBLAS's AVX-512 ones round otherwise than its AVX2 ones, and the board's rows,
+    recorded on AVX2, read stale there. OpenBLAS run on its AVX2 kernels must give this
+    process's fingerprints (a check with teeth on AVX-512 CPUs; on AVX2 ones both are AVX2)."""
+    if "avx2" not in machine_info()["isa"]:
+        pytest.skip("OpenBLAS's AVX2 kernels need an AVX2 CPU")
+    code = (
+        "import json; from crossformer_bench import spec; "
+        "from crossformer_bench.evaluation.fingerprint import row_fingerprint; "
+        "print(json.dumps({e: row_fingerprint('extended', e, 64) for e in spec.ENVS}))"
+    )
+    env = {**os.environ, "OPENBLAS_CORETYPE": "Haswell"}
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+    )
+    assert json.loads(out.stdout.splitlines()[-1]) == {
+        e: row_fingerprint("extended", e, 64) for e in spec.ENVS
+    }
 
 
 def test_the_description_holds_the_initial_state_ranges_not_the_experts(fresh):

@@ -277,6 +277,13 @@ def test_locobot_camera_is_at_the_real_height():
     env.close()
 
 
+def test_the_tello_mixer_inverse_inverts_the_mixer():
+    from crossformer_bench.envs.tello.cornering import MIXER, MIXER_INV
+
+    np.testing.assert_allclose(MIXER_INV @ MIXER, np.eye(4), atol=1e-12)
+    np.testing.assert_allclose(MIXER_INV, np.linalg.inv(MIXER), rtol=1e-14)
+
+
 def test_tello_holds_its_height_and_stays_level_on_the_expert_flight():
     env = gym.make("CrossFormer/Tello-Cornering-v0", image_size=16)
     obs, info = env.reset(seed=0)

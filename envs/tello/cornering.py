@@ -23,7 +23,17 @@ ROTOR_XY = np.array([[ARM, ARM], [ARM, -ARM], [-ARM, ARM], [-ARM, -ARM]])
 ROTOR_SPIN = np.array([1.0, -1.0, -1.0, 1.0])
 # (thrust, roll torque, pitch torque, yaw torque) = MIXER @ rotor forces
 MIXER = np.stack([np.ones(4), ROTOR_XY[:, 1], -ROTOR_XY[:, 0], YAW_COEF * ROTOR_SPIN])
-MIXER_INV = np.linalg.inv(MIXER)
+# MIXER's inverse as LAPACK's LU gives it with OpenBLAS's AVX2 kernels (its last bits are those
+# kernels' rounding), written out: the AVX-512 kernels round otherwise, and the rows' episodes and
+# fingerprints are to be one on every CPU. ``tests/test_nav.py`` checks it inverts MIXER.
+MIXER_INV = np.array(
+    [
+        [0.25, 5.555555555555556, -5.555555555555556, 41.66666666666665],
+        [0.24999999999999997, -5.555555555555555, -5.5555555555555545, -41.66666666666666],
+        [0.24999999999999997, 5.5555555555555545, 5.555555555555555, -41.66666666666666],
+        [0.25, -5.555555555555555, 5.555555555555555, 41.666666666666664],
+    ]
+)
 GRAVITY = 9.81
 
 
