@@ -4,14 +4,25 @@ paired test of the scores; the machine that recorded a run; refusals of what is 
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
 
 import pytest
 from toy_env import TOY_ID, TOY_SPEC
 from typer.testing import CliRunner
 
 from crossformer_bench.cli import app
+from crossformer_bench.cli.report import kernels_hint
 from crossformer_bench.evaluation.audit import audit_run, paired_p, sample_episodes
-from crossformer_bench.evaluation.machine import MACHINE_FILE, isa_label, machine_info, run_isa
+from crossformer_bench.evaluation.machine import (
+    CAP_VARS,
+    MACHINE_FILE,
+    caps_command,
+    isa_label,
+    machine_info,
+    run_isa,
+)
 from crossformer_bench.spec import SUBGOAL_FRACTION, SUCCESS
 
 SPECS = {TOY_ID: TOY_SPEC}
@@ -57,6 +68,48 @@ def test_paired_tests_and_the_sample():
         ("b", 5),
     ]
     assert len(sample_episodes(episodes, 100)) == 20
+
+
+AVX512 = {"vendor": "AuthenticAMD", "isa": ["avx2", "fma", "avx512f"]}
+
+
+def test_the_cpu_kind_is_the_kernels_instruction_set_not_the_cpus_widest():
+    assert isa_label(AVX512) == "amd-avx512"  # a record from before kernels were kept
+    assert isa_label({**AVX512, "kernels": "avx512"}) == "amd-avx512"
+    assert isa_label({**AVX512, "kernels": "avx2"}) == "amd-avx2"
+    assert isa_label({**AVX512, "kernels": "default"}) == "amd-other"
+    assert isa_label({"vendor": "GenuineIntel", "isa": ["avx2"], "kernels": "avx2"}) == "intel-avx2"
+    assert caps_command("avx2").split() == [
+        "ATEN_CPU_CAPABILITY=avx2",
+        "MKL_ENABLE_INSTRUCTIONS=AVX2",
+        "ONEDNN_MAX_CPU_ISA=AVX2",
+    ]
+    here = {**AVX512, "kernels": "avx512"}
+    hint = kernels_hint({"recorded_on": [{**AVX512, "kernels": "avx2"}], "audited_on": here})
+    assert hint.startswith("Recorded on amd-avx2 kernels, re-run here on amd-avx512.")
+    assert caps_command("avx2") + " crossformer-bench audit" in hint
+    assert not kernels_hint({"recorded_on": [here], "audited_on": here})  # the same kernels
+    assert not kernels_hint({"recorded_on": [], "audited_on": here})
+
+
+def test_a_capped_process_records_the_kernels_it_ran_and_its_caps():
+    """ATen reads its cap once, at start-up: a child process started with it runs, and records,
+    the portable kernels on every x86 CPU."""
+    env = {k: v for k, v in os.environ.items() if k not in CAP_VARS}
+    code = "import json; from crossformer_bench.evaluation.machine import machine_info as m; "
+    code += "print(json.dumps(m()))"
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        env={**env, "ATEN_CPU_CAPABILITY": "default"},
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    info = json.loads(out.stdout)
+    assert info["kernels"] == "default"
+    assert info["kernel_caps"] == {"ATEN_CPU_CAPABILITY": "default"}
+    assert isa_label(info).endswith("-other")
+    assert "kernel_caps" not in machine_info() or any(v in os.environ for v in CAP_VARS)
 
 
 def _audit(*args):

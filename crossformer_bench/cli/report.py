@@ -14,6 +14,23 @@ from crossformer_bench.evaluation import PROTOCOLS
 from crossformer_bench.fileio import atomic_write
 
 
+def kernels_hint(report: dict) -> str:
+    """What to set to re-run a record on its own kernels, where this machine ran others: an
+    AVX-512 machine capped to AVX2 reproduces an AVX2 machine's episodes (REPRODUCIBILITY.md)."""
+    from crossformer_bench.evaluation.machine import KERNEL_CAPS, caps_command, isa_label
+
+    recorded = {isa_label(m) for m in report.get("recorded_on") or []}
+    here = isa_label(report["audited_on"])
+    if len(recorded) != 1 or here in recorded:
+        return ""
+    (kind,) = recorded
+    width = kind.rsplit("-", 1)[-1]
+    line = f"Recorded on {kind} kernels, re-run here on {here}."
+    if width in KERNEL_CAPS and here.endswith("-avx512"):
+        line += f" To run the record's kernels: {caps_command(width)} crossformer-bench audit ..."
+    return line
+
+
 def audit_cmd(
     run: Annotated[Path, typer.Argument(exists=True, help="An evaluation run folder.")],
     episodes: Annotated[int, typer.Option(min=1, help="Recorded episodes to re-run.")] = 24,
@@ -55,6 +72,8 @@ def audit_cmd(
         f"Scores here are {verdict} the record (paired test, alpha {report['alpha']}); "
         f"{run}/audit/audit.json"
     )
+    if hint := kernels_hint(report):
+        console.print(hint)
 
 
 def compare_cmd(

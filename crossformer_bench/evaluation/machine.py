@@ -1,13 +1,17 @@
 """The machine a run recorded its episodes on: CPU model and the instruction sets its kernels use.
 
-MKL and oneDNN choose kernels by instruction set, so a learned policy's episodes can differ in
-their last bits between CPUs (``evaluation.audit`` measures by how much). Every evaluation writes
-``machine.json`` beside its ``run.json``: the distinct machines that recorded its episodes.
+ATen, MKL and oneDNN choose kernels by instruction set, so a learned policy's episodes can differ
+in their last bits between CPUs (``evaluation.audit`` measures by how much). Every evaluation
+writes ``machine.json`` beside its ``run.json``: the distinct machines that recorded its episodes,
+with the instruction set their kernels ran (``kernels``). Each library reads a variable that caps
+it (``KERNEL_CAPS``), once, when the process starts: with them an AVX-512 machine runs the AVX2
+kernels, and reproduces an AVX2 machine's records bit for bit (docs/REPRODUCIBILITY.md).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import platform
 from pathlib import Path
 from typing import Any
@@ -17,6 +21,28 @@ from crossformer_bench.fileio import atomic_write
 MACHINE_FILE = "machine.json"
 # Instruction-set flags that decide which CPU kernels MKL and oneDNN run.
 ISA_FLAGS = ("avx2", "fma", "avx512f", "avx512bw", "avx512vl", "avx512_vnni", "amx_tile")
+# The variables that cap each kernel library's instruction set, by the set they cap it to.
+KERNEL_CAPS = {
+    "avx2": {
+        "ATEN_CPU_CAPABILITY": "avx2",
+        "MKL_ENABLE_INSTRUCTIONS": "AVX2",
+        "ONEDNN_MAX_CPU_ISA": "AVX2",
+    }
+}
+CAP_VARS = sorted({var for caps in KERNEL_CAPS.values() for var in caps})
+
+
+def kernel_isa() -> str:
+    """The instruction set torch's vectorised CPU kernels run in this process (``avx512``,
+    ``avx2``, ``default``): the CPU's widest, unless ``ATEN_CPU_CAPABILITY`` capped it."""
+    import torch
+
+    return torch.backends.cpu.get_cpu_capability().lower()
+
+
+def caps_command(kind: str) -> str:
+    """The variables to set before a command so that it runs ``kind``'s kernels (``avx2``)."""
+    return " ".join(f"{var}={value}" for var, value in KERNEL_CAPS[kind].items())
 
 
 def machine_info() -> dict[str, Any]:
@@ -36,15 +62,22 @@ def machine_info() -> dict[str, Any]:
     except OSError:
         pass
     isa = [f for f in ISA_FLAGS if f in flags]
-    return {"cpu": model, "vendor": vendor, "machine": platform.machine(), "isa": isa}
+    caps = {var: os.environ[var] for var in CAP_VARS if var in os.environ}
+    info = {"cpu": model, "vendor": vendor, "machine": platform.machine(), "isa": isa}
+    return {**info, "kernels": kernel_isa(), **({"kernel_caps": caps} if caps else {})}
 
 
 def isa_label(info: dict[str, Any]) -> str:
-    """The CPU kind of ``machine_info``: vendor and widest vector instruction set, as
-    ``intel-avx512``, ``amd-avx2``, ... (MKL runs its AVX2 kernels on AMD CPUs that have
-    AVX-512, so the vendor is part of the kind)."""
+    """The CPU kind of ``machine_info``: vendor and the vector instruction set its kernels ran,
+    as ``intel-avx512``, ``amd-avx2``, ... (an AVX-512 machine capped to AVX2 is ``amd-avx2``;
+    records from before ``kernels`` was kept read the CPU's widest set). The vendor is part of
+    the kind: MKL takes other paths on AMD CPUs than on Intel ones."""
     isa = set(info.get("isa", ()))
-    width = "avx512" if "avx512f" in isa else ("avx2" if "avx2" in isa else "other")
+    kernels = info.get("kernels")
+    if kernels is None:
+        width = "avx512" if "avx512f" in isa else ("avx2" if "avx2" in isa else "other")
+    else:
+        width = kernels if kernels in ("avx512", "avx2") else "other"
     vendor = {"GenuineIntel": "intel", "AuthenticAMD": "amd"}.get(info.get("vendor", ""), "other")
     return f"{vendor}-{width}"
 
