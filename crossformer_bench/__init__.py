@@ -9,8 +9,12 @@ from __future__ import annotations
 
 import os
 
+from crossformer_bench.kernels import pin_blas_kernels
+
 # Headless rendering: EGL unless the user chose another backend (e.g. MUJOCO_GL=osmesa).
 os.environ.setdefault("MUJOCO_GL", "egl")
+# The same numpy BLAS kernels on every x86 CPU, before anything imports numpy (kernels.py).
+pin_blas_kernels()
 
 from crossformer_bench.registration import register_envs  # noqa: E402
 

@@ -21,8 +21,10 @@ from crossformer_bench.evaluation.machine import (
     caps_command,
     isa_label,
     machine_info,
+    record_machine,
     run_isa,
 )
+from crossformer_bench.kernels import BLAS_CORETYPE, BLAS_VAR, runs_haswell_kernels
 from crossformer_bench.spec import SUBGOAL_FRACTION, SUCCESS
 
 SPECS = {TOY_ID: TOY_SPEC}
@@ -110,6 +112,43 @@ def test_a_capped_process_records_the_kernels_it_ran_and_its_caps():
     assert info["kernel_caps"] == {"ATEN_CPU_CAPABILITY": "default"}
     assert isa_label(info).endswith("-other")
     assert "kernel_caps" not in machine_info() or any(v in os.environ for v in CAP_VARS)
+
+
+def test_the_package_pins_numpys_blas_kernels_to_haswells_unless_told_otherwise():
+    """OpenBLAS picks its kernels by CPU model (SkylakeX's AVX-512 ones on a Zen 4 EPYC), and the
+    arms' IK rounds with them: importing the package before numpy runs Haswell's on every CPU
+    with AVX2, and the record names them. A core type the user set is theirs."""
+    if not runs_haswell_kernels():
+        pytest.skip("Haswell's kernels need AVX2 and FMA")
+    env = {k: v for k, v in os.environ.items() if k != BLAS_VAR}
+    code = "import os, crossformer_bench; from crossformer_bench.evaluation.machine import "
+    code += f"machine_info as m; print(os.environ.get('{BLAS_VAR}'), m()['blas'])"
+
+    def child(**extra):
+        run = [sys.executable, "-c", code]
+        out = subprocess.run(run, env={**env, **extra}, capture_output=True, text=True, check=True)
+        return out.stdout.split()
+
+    assert child() == [BLAS_CORETYPE, BLAS_CORETYPE]
+    if "avx512f" in machine_info()["isa"]:
+        assert child(**{BLAS_VAR: "SkylakeX"}) == ["SkylakeX", "SkylakeX"]
+
+
+def test_haswells_kernels_need_avx2_and_fma():
+    assert runs_haswell_kernels("processor : 0\nflags : fpu sse2 avx avx2 fma bmi2\n")
+    assert not runs_haswell_kernels("flags : fpu sse2 avx fma\n")
+    assert not runs_haswell_kernels("processor : 0\n")
+
+
+def test_a_machine_listed_before_blas_was_kept_is_not_listed_again(tmp_path):
+    old = {k: v for k, v in machine_info().items() if k != "blas"}
+    (tmp_path / MACHINE_FILE).write_text(json.dumps({"machines": [old]}))
+    record_machine(tmp_path)
+    assert json.loads((tmp_path / MACHINE_FILE).read_text())["machines"] == [old]
+    other = {**old, "cpu": "another CPU"}
+    (tmp_path / MACHINE_FILE).write_text(json.dumps({"machines": [other]}))
+    record_machine(tmp_path)
+    assert json.loads((tmp_path / MACHINE_FILE).read_text())["machines"] == [other, machine_info()]
 
 
 def _audit(*args):

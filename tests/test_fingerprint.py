@@ -45,22 +45,23 @@ def test_every_row_has_its_own_stable_fingerprint(fresh):
 def test_fingerprints_do_not_depend_on_the_cpus_blas_kernels(fresh):
     """A constant computed by BLAS or LAPACK (an inverse) takes its last bits from the CPU's
     kernels: OpenBLAS's AVX-512 ones round otherwise than its AVX2 ones, and the board's rows,
-    recorded on AVX2, read stale there. OpenBLAS run on its AVX2 kernels must give this
-    process's fingerprints (a check with teeth on AVX-512 CPUs; on AVX2 ones both are AVX2)."""
-    if "avx2" not in machine_info()["isa"]:
+    recorded on AVX2, read stale there. OpenBLAS run on its AVX2 kernels and, where the CPU
+    has them, its AVX-512 ones must give this process's fingerprints (the package pins the
+    AVX2 ones: ``crossformer_bench.kernels``; this checks what an unpinned numpy would give)."""
+    isa = machine_info()["isa"]
+    if "avx2" not in isa:
         pytest.skip("OpenBLAS's AVX2 kernels need an AVX2 CPU")
     code = (
         "import json; from crossformer_bench import spec; "
         "from crossformer_bench.evaluation.fingerprint import row_fingerprint; "
         "print(json.dumps({e: row_fingerprint('extended', e, 64) for e in spec.ENVS}))"
     )
-    env = {**os.environ, "OPENBLAS_CORETYPE": "Haswell"}
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
-    )
-    assert json.loads(out.stdout.splitlines()[-1]) == {
-        e: row_fingerprint("extended", e, 64) for e in spec.ENVS
-    }
+    here = {e: row_fingerprint("extended", e, 64) for e in spec.ENVS}
+    for coretype in ["Haswell", *(["SkylakeX"] if "avx512f" in isa else [])]:
+        env = {**os.environ, "OPENBLAS_CORETYPE": coretype}
+        run = [sys.executable, "-c", code]
+        out = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
+        assert json.loads(out.stdout.splitlines()[-1]) == here, coretype
 
 
 def test_the_description_holds_the_initial_state_ranges_not_the_experts(fresh):

@@ -1,11 +1,13 @@
 """The machine a run recorded its episodes on: CPU model and the instruction sets its kernels use.
 
-ATen, MKL and oneDNN choose kernels by instruction set, so a learned policy's episodes can differ
-in their last bits between CPUs (``evaluation.audit`` measures by how much). Every evaluation
-writes ``machine.json`` beside its ``run.json``: the distinct machines that recorded its episodes,
-with the instruction set their kernels ran (``kernels``). Each library reads a variable that caps
-it (``KERNEL_CAPS``), once, when the process starts: with them an AVX-512 machine runs the AVX2
-kernels, and reproduces an AVX2 machine's records bit for bit (docs/REPRODUCIBILITY.md).
+ATen, MKL, oneDNN (torch's) and OpenBLAS (numpy's) choose kernels by CPU, so a learned policy's
+episodes can differ in their last bits between CPUs (``evaluation.audit`` measures by how much).
+Every evaluation writes ``machine.json`` beside its ``run.json``: the distinct machines that
+recorded its episodes, with the instruction set torch's kernels ran (``kernels``) and OpenBLAS's
+kernel family (``blas``, pinned to Haswell's by the package: ``crossformer_bench.kernels``). Each
+of torch's libraries reads a variable that caps it (``KERNEL_CAPS``), once, when the process
+starts: with them an AVX-512 machine runs the AVX2 kernels, and reproduces an AVX2 machine's
+records bit for bit (docs/REPRODUCIBILITY.md).
 """
 
 from __future__ import annotations
@@ -40,6 +42,18 @@ def kernel_isa() -> str:
     return torch.backends.cpu.get_cpu_capability().lower()
 
 
+def blas_kernels() -> str:
+    """The kernel family numpy's OpenBLAS runs in this process (``Haswell``, ``SkylakeX``, ...;
+    ``""`` where numpy links another BLAS): chosen by CPU unless ``OPENBLAS_CORETYPE`` names one."""
+    import numpy  # noqa: F401  (loads the BLAS that threadpoolctl inspects)
+    from threadpoolctl import threadpool_info
+
+    for lib in threadpool_info():
+        if lib.get("internal_api") == "openblas":
+            return str(lib.get("architecture") or "")
+    return ""
+
+
 def caps_command(kind: str) -> str:
     """The variables to set before a command so that it runs ``kind``'s kernels (``avx2``)."""
     return " ".join(f"{var}={value}" for var, value in KERNEL_CAPS[kind].items())
@@ -64,7 +78,8 @@ def machine_info() -> dict[str, Any]:
     isa = [f for f in ISA_FLAGS if f in flags]
     caps = {var: os.environ[var] for var in CAP_VARS if var in os.environ}
     info = {"cpu": model, "vendor": vendor, "machine": platform.machine(), "isa": isa}
-    return {**info, "kernels": kernel_isa(), **({"kernel_caps": caps} if caps else {})}
+    kernels = {"kernels": kernel_isa(), "blas": blas_kernels()}
+    return {**info, **kernels, **({"kernel_caps": caps} if caps else {})}
 
 
 def isa_label(info: dict[str, Any]) -> str:
@@ -83,11 +98,12 @@ def isa_label(info: dict[str, Any]) -> str:
 
 
 def record_machine(out_dir: str | Path) -> None:
-    """Add this machine to ``out_dir/machine.json`` unless it is listed there already."""
+    """Add this machine to ``out_dir/machine.json`` unless it is listed there already (an entry
+    from before ``blas`` was kept is this machine where every other field agrees)."""
     path = Path(out_dir) / MACHINE_FILE
     machines = json.loads(path.read_text())["machines"] if path.exists() else []
     here = machine_info()
-    if here not in machines:
+    if not any(m == {k: v for k, v in here.items() if k in m or k != "blas"} for m in machines):
         atomic_write(path, json.dumps({"machines": [*machines, here]}, indent=2) + "\n")
 
 
