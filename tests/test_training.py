@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import re
+import shutil
 
 import gymnasium as gym
 import numpy as np
@@ -397,6 +398,21 @@ def test_init_from_starts_at_a_checkpoints_weights_and_refuses_another_config(ru
     train(replace(run, out=str(again), steps=2, val_every=2, init_from=f"{out}/best"))
     twice = json.loads((again / "best" / "config.json").read_text())
     assert twice["init_from"]["train_wall_s"] == pytest.approx(training_wall_s(meta), abs=0.1)
+    # A continue/ bundle counts as its run's time so far, old bundles (time in the state) too.
+    bundle = out / "continue"
+    state = json.loads((bundle / "continue.json").read_text())["state"]
+    assert json.loads((bundle / "config.json").read_text())["train_wall_s"] == pytest.approx(
+        state["wall_s"], abs=0.1
+    )
+    old = tmp_path / "old_bundle"
+    shutil.copytree(bundle, old)
+    old_meta = json.loads((old / "config.json").read_text())
+    del old_meta["train_wall_s"]
+    (old / "config.json").write_text(json.dumps(old_meta))
+    for folder in (bundle, old):
+        info = init_weights(model, str(folder), "crossformer", get_config("tiny").to_dict())
+        since_init = state["wall_s"] + meta["init_from"]["train_wall_s"]
+        assert info["train_wall_s"] == pytest.approx(since_init, abs=0.2)
 
 
 def test_a_time_budget_stops_the_run_validated_and_is_not_part_of_its_identity(data, tmp_path):

@@ -507,7 +507,12 @@ def init_weights(model, path: str, policy: str, model_config: dict) -> dict[str,
         )
     load_weights(model, ckpt)
     record = {k: ckpt.meta.get(k) for k in ("step", "val_mse", "model_sha256")}
-    return record | {"train_wall_s": round(training_wall_s(ckpt.meta), 1), "path": path}
+    meta = dict(ckpt.meta)
+    state_file = Path(path) / CONTINUE_FILE
+    if "train_wall_s" not in meta and state_file.exists():
+        # A continue/ bundle written before its config kept the time: its state has it.
+        meta["train_wall_s"] = json.loads(state_file.read_text())["state"]["wall_s"]
+    return record | {"train_wall_s": round(training_wall_s(meta), 1), "path": path}
 
 
 def train(cfg: TrainConfig, resume: bool = False) -> Path:
@@ -702,7 +707,12 @@ def train(cfg: TrainConfig, resume: bool = False) -> Path:
             state_dict=half,
             stats=stats,
             language=language,
-            extra={**meta_extra, "step": step, "weights_dtype": "float16"},
+            extra={
+                **meta_extra,
+                "step": step,
+                "train_wall_s": round(state["wall_s"], 1),
+                "weights_dtype": "float16",
+            },
         )
         if log.path.exists():
             atomic_write(path / METRICS_FILE, log.path.read_text())
