@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import os
 import platform
+import sys
+import warnings
 from pathlib import Path
 
 BLAS_CORETYPE = "Haswell"
@@ -36,7 +38,22 @@ def runs_haswell_kernels(cpuinfo: str | None = None) -> bool:
 
 def pin_blas_kernels() -> None:
     """Set ``OPENBLAS_CORETYPE`` to Haswell's kernels where the CPU runs them and the user has
-    not set it. Has no effect on a numpy imported before it (``machine_info``'s ``blas`` says
-    which kernels a process ran)."""
-    if BLAS_VAR not in os.environ and runs_haswell_kernels():
-        os.environ[BLAS_VAR] = BLAS_CORETYPE
+    not set it. A numpy imported before it keeps the kernels it loaded: a warning says so where
+    they are others (``machine_info``'s ``blas`` says which kernels a process ran)."""
+    if BLAS_VAR in os.environ or not runs_haswell_kernels():
+        return
+    os.environ[BLAS_VAR] = BLAS_CORETYPE
+    if "numpy" in sys.modules:
+        from threadpoolctl import threadpool_info
+
+        libs = [lib for lib in threadpool_info() if lib.get("internal_api") == "openblas"]
+        loaded = {lib.get("architecture") for lib in libs} - {BLAS_CORETYPE, None, ""}
+        if loaded:
+            kinds = ", ".join(sorted(loaded))
+            warnings.warn(
+                f"numpy was imported before crossformer_bench: its BLAS runs {kinds}'s kernels "
+                f"in this process, not {BLAS_CORETYPE}'s (as new processes will), so an arm "
+                "episode here can differ in its last bits from other CPUs' and processes'; "
+                f"import crossformer_bench first or set {BLAS_VAR}={BLAS_CORETYPE}",
+                stacklevel=3,
+            )

@@ -132,6 +132,13 @@ def test_the_package_pins_numpys_blas_kernels_to_haswells_unless_told_otherwise(
     assert child() == [BLAS_CORETYPE, BLAS_CORETYPE]
     if "avx512f" in machine_info()["isa"]:
         assert child(**{BLAS_VAR: "SkylakeX"}) == ["SkylakeX", "SkylakeX"]
+        # numpy loaded first, on other kernels: the package cannot pin them, and says so.
+        late = f"import os; os.environ['{BLAS_VAR}'] = 'SkylakeX'; import numpy; "
+        late += f"del os.environ['{BLAS_VAR}']; import crossformer_bench"
+        run = [sys.executable, "-W", "error", "-c", late]
+        out = subprocess.run(run, env=env, capture_output=True, text=True)
+        assert out.returncode != 0 and "numpy was imported before crossformer_bench" in out.stderr
+        assert "SkylakeX's kernels" in out.stderr
 
 
 def test_haswells_kernels_need_avx2_and_fma():
