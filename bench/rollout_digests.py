@@ -9,6 +9,10 @@ policy's kind: arbitrary rotations and gripper commands), each to its end or ``-
 digest hashes every action, every observation array (pixels included), reward, termination flag,
 numeric ``info`` entry and the final ``qpos``/``qvel``, so any changed bit of any step shows.
 ``--compare`` prints the cases that differ and exits 1 if any does.
+
+``bench/results/rollout_digests.json`` holds this tree's digests from a Zen 5 EPYC (numpy on
+OpenBLAS's Haswell kernels, as the package pins them): ``--compare`` it on another CPU to see
+whether that CPU's rollouts are the same (docs/REPRODUCIBILITY.md).
 """
 
 from __future__ import annotations
@@ -22,11 +26,15 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: it picks the backend then
 
+# First: it registers the envs and pins numpy's BLAS kernels before numpy loads (kernels.py), so
+# that digests from two CPUs compare.
+import crossformer_bench  # noqa: F401
+
+# isort: split
 import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-import crossformer_bench  # noqa: F401  (registers the envs)
 from crossformer_bench import spec
 from crossformer_bench.policies.scripted import ScriptedPolicy
 
