@@ -1,11 +1,12 @@
 """numpy's BLAS kernels, pinned, so that an episode does not depend on the CPU's model.
 
-The arms' IK (``envs/arm.py``) multiplies and inverts small matrices with numpy every control
-step, and OpenBLAS picks its kernels by CPU model: SkylakeX's AVX-512 ones on a Zen 4 EPYC,
-Haswell's on an AVX2 EPYC or a Zen 5 one. Their last bits differ, and an arm episode with them
-(docs/REPRODUCIBILITY.md). OpenBLAS reads ``OPENBLAS_CORETYPE`` once, when numpy loads it: the
-package sets it to Haswell's, which every CPU with AVX2 and FMA runs, before it imports numpy,
-unless the user named a core type. Imports nothing but the standard library.
+The arms' IK (``envs/arm.py``), ALOHA's, the Tello's and the rough Go1's envs multiply small
+matrices with numpy every control step, and OpenBLAS picks its kernels by CPU model: SkylakeX's
+AVX-512 ones on a Zen 4 EPYC, Haswell's on an AVX2 EPYC or a Zen 5 one. Their last bits differ,
+and those episodes with them (``bench/rollout_digests.py``; docs/REPRODUCIBILITY.md). OpenBLAS
+reads ``OPENBLAS_CORETYPE`` once, when numpy loads it: the package sets it to Haswell's, which
+every CPU with AVX2 and FMA runs, before it imports numpy, unless the user named a core type.
+The module imports only the standard library (threadpoolctl only to warn).
 """
 
 from __future__ import annotations
