@@ -6,7 +6,7 @@ AVX-512 ones on a Zen 4 EPYC, Haswell's on an AVX2 EPYC or a Zen 5 one. Their la
 and those episodes with them (``bench/rollout_digests.py``; docs/REPRODUCIBILITY.md). OpenBLAS
 reads ``OPENBLAS_CORETYPE`` once, when numpy loads it: the package sets it to Haswell's, which
 every CPU with AVX2 and FMA runs, before it imports numpy, unless the user named a core type.
-The module imports only the standard library (threadpoolctl only to warn).
+The module imports only the standard library; threadpoolctl only to name loaded kernels.
 """
 
 from __future__ import annotations
@@ -21,20 +21,36 @@ BLAS_CORETYPE = "Haswell"
 BLAS_VAR = "OPENBLAS_CORETYPE"
 
 
-def runs_haswell_kernels(cpuinfo: str | None = None) -> bool:
-    """Whether this CPU (``/proc/cpuinfo``'s text) has AVX2 and FMA, which Haswell's kernels use."""
+def cpuinfo_fields(cpuinfo: str | None = None) -> dict[str, str]:
+    """The first processor's fields of ``/proc/cpuinfo`` (``cpuinfo``, its text; by default the
+    file's, ``{}`` where there is none): ``model name``, ``vendor_id``, ``flags``, ..."""
     if cpuinfo is None:
-        if platform.machine() not in ("x86_64", "AMD64"):
-            return False
         try:
             cpuinfo = Path("/proc/cpuinfo").read_text()
         except OSError:
-            return False
+            return {}
+    fields: dict[str, str] = {}
     for line in cpuinfo.splitlines():
         key, _, value = line.partition(":")
-        if key.strip() == "flags":
-            return {"avx2", "fma"} <= set(value.split())
-    return False
+        fields.setdefault(key.strip(), value.strip())
+    return fields
+
+
+def runs_haswell_kernels(cpuinfo: str | None = None) -> bool:
+    """Whether this CPU (``/proc/cpuinfo``'s text) has AVX2 and FMA, which Haswell's kernels use."""
+    if cpuinfo is None and platform.machine() not in ("x86_64", "AMD64"):
+        return False
+    return {"avx2", "fma"} <= set(cpuinfo_fields(cpuinfo).get("flags", "").split())
+
+
+def openblas_cores() -> list[str]:
+    """The kernel family each OpenBLAS loaded in this process runs (``Haswell``, ``SkylakeX``,
+    ...; ``""`` where it does not say). Loads numpy, which loads its OpenBLAS."""
+    import numpy  # noqa: F401
+    from threadpoolctl import threadpool_info
+
+    libs = [lib for lib in threadpool_info() if lib.get("internal_api") == "openblas"]
+    return [str(lib.get("architecture") or "") for lib in libs]
 
 
 def pin_blas_kernels() -> None:
@@ -45,10 +61,7 @@ def pin_blas_kernels() -> None:
         return
     os.environ[BLAS_VAR] = BLAS_CORETYPE
     if "numpy" in sys.modules:
-        from threadpoolctl import threadpool_info
-
-        libs = [lib for lib in threadpool_info() if lib.get("internal_api") == "openblas"]
-        loaded = {lib.get("architecture") for lib in libs} - {BLAS_CORETYPE, None, ""}
+        loaded = set(openblas_cores()) - {BLAS_CORETYPE, ""}
         if loaded:
             kinds = ", ".join(sorted(loaded))
             warnings.warn(

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from crossformer_bench.fileio import atomic_write
+from crossformer_bench.kernels import cpuinfo_fields, openblas_cores
 
 MACHINE_FILE = "machine.json"
 # Instruction-set flags that decide which CPU kernels MKL and oneDNN run.
@@ -45,13 +46,7 @@ def kernel_isa() -> str:
 def blas_kernels() -> str:
     """The kernel family numpy's OpenBLAS runs in this process (``Haswell``, ``SkylakeX``, ...;
     ``""`` where numpy links another BLAS): chosen by CPU unless ``OPENBLAS_CORETYPE`` names one."""
-    import numpy  # noqa: F401  (loads the BLAS that threadpoolctl inspects)
-    from threadpoolctl import threadpool_info
-
-    for lib in threadpool_info():
-        if lib.get("internal_api") == "openblas":
-            return str(lib.get("architecture") or "")
-    return ""
+    return next(iter(openblas_cores()), "")
 
 
 def caps_command(kind: str) -> str:
@@ -62,19 +57,9 @@ def caps_command(kind: str) -> str:
 def machine_info() -> dict[str, Any]:
     """This machine's CPU model, vendor and the instruction sets its kernels may use
     (``/proc/cpuinfo`` on Linux)."""
-    model, vendor, flags = platform.processor() or platform.machine(), "", set()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            key = key.strip()
-            if key == "model name":
-                model = value.strip()
-            elif key == "vendor_id":
-                vendor = value.strip()
-            elif key == "flags":
-                flags = set(value.split())
-    except OSError:
-        pass
+    fields = cpuinfo_fields()
+    model = fields.get("model name", platform.processor() or platform.machine())
+    vendor, flags = fields.get("vendor_id", ""), set(fields.get("flags", "").split())
     isa = [f for f in ISA_FLAGS if f in flags]
     caps = {var: os.environ[var] for var in CAP_VARS if var in os.environ}
     info = {"cpu": model, "vendor": vendor, "machine": platform.machine(), "isa": isa}
