@@ -61,7 +61,8 @@ def probe_shipped(names: list[str]) -> dict[str, int | None]:
             finally:
                 env.close()
     return {
-        " ".join(map(str, key[:-1])): floor for key, floor in sorted(bi._FLOORS.items(), key=str)
+        " ".join(map(str, key[:-1])): floor
+        for key, floor in sorted(bi.probed_floors().items(), key=str)
     }
 
 

@@ -95,6 +95,11 @@ def _floor(key: tuple, make_probe: Callable[[torch.Generator], tuple], floors) -
     return _FLOORS[key]
 
 
+def probed_floors() -> dict[tuple, int | None]:
+    """Every floor probed so far in this process, by (kernel, shape, dtype, threads) key."""
+    return dict(_FLOORS)
+
+
 def _padded(kernel, x: torch.Tensor, floor: int | None) -> torch.Tensor:
     """``kernel(x)`` with a call of fewer than ``floor`` rows padded up to it, or one call a row
     when there is no floor (each row then takes the same kernel, alone or among many)."""

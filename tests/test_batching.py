@@ -494,7 +494,7 @@ def test_the_row_floor_is_found_for_the_kernel_this_cpu_has(below, floor, one_th
     x = torch.randn(80, 48)
     with torch.no_grad(), pytest.warns(UserWarning) if floor is None else _no_warning():
         ref = torch.cat([layer(x[:40]), layer(x[40:])])
-    assert list(bi._FLOORS.values()) == [floor]
+    assert list(bi.probed_floors().values()) == [floor]
     with torch.no_grad():
         for rows in (1, 2, 3, 7, 8, 9, 39, 41):
             assert torch.equal(layer(x[:rows]), ref[:rows]), rows
@@ -522,7 +522,7 @@ def test_a_zero_layer_met_first_does_not_set_the_floor_of_its_shape(one_thread, 
     x = torch.randn(80, 48)
     with torch.no_grad():
         layers[0](x[:1])
-        assert list(bi._FLOORS.values()) == [8]
+        assert list(bi.probed_floors().values()) == [8]
         ref = layers[1](x)
         for rows in (1, 2, 3, 7, 9):
             assert torch.equal(layers[1](x[:rows]), ref[:rows]), rows
