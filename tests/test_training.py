@@ -413,6 +413,11 @@ def test_init_from_starts_at_a_checkpoints_weights_and_refuses_another_config(ru
         info = init_weights(model, str(folder), "crossformer", get_config("tiny").to_dict())
         since_init = state["wall_s"] + meta["init_from"]["train_wall_s"]
         assert info["train_wall_s"] == pytest.approx(since_init, abs=0.2)
+    # An old bundle's record that is not one is named, not a KeyError.
+    for text, match in (("{", "not JSON"), ('{"state": {"step": 2}}', "not a continuation")):
+        (old / "continue.json").write_text(text)
+        with pytest.raises(ValueError, match=match):
+            init_weights(model, str(old), "crossformer", get_config("tiny").to_dict())
 
 
 def test_a_time_budget_stops_the_run_validated_and_is_not_part_of_its_identity(data, tmp_path):

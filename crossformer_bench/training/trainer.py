@@ -466,19 +466,29 @@ def data_recipe(roots: dict[str, Path]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def continuation_record(path: Path) -> dict:
+    """``path/continue.json`` read: an object whose ``state`` holds the step and wall time."""
+    file = path / CONTINUE_FILE
+    try:
+        record = json.loads(file.read_text())
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{file}: not JSON ({e})") from None
+    state = record.get("state") if isinstance(record, dict) else None
+    if not isinstance(state, dict) or not {"step", "wall_s"} <= state.keys():
+        raise ValueError(f"{file}: not a continuation record (no state with step and wall_s)")
+    return record
+
+
 def read_continuation(path: str | Path, cfg: TrainConfig, roots: dict[str, Path]) -> dict:
     """A committed ``continue/`` folder's record, checked against this run: the same identity
     (the run's configuration but its length and folder), the same data recipe, the checkpoint
     of the step it names."""
     path = Path(path)
-    try:
-        record = json.loads((path / CONTINUE_FILE).read_text())
-    except FileNotFoundError:
+    if not (path / CONTINUE_FILE).exists():
         raise FileNotFoundError(
             f"{path}: no {CONTINUE_FILE}; --continue-from takes a copy of a run's {CONTINUE_DIR}/"
-        ) from None
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{path / CONTINUE_FILE}: not JSON ({e})") from None
+        )
+    record = continuation_record(path)
     wanted = {k: v for k, v in cfg.identity().items() if k not in CONTINUE_FREE}
     diff = identity_diff(record.get("identity", {}), wanted)
     if diff:
@@ -511,7 +521,7 @@ def init_weights(model, path: str, policy: str, model_config: dict) -> dict[str,
     state_file = Path(path) / CONTINUE_FILE
     if "train_wall_s" not in meta and state_file.exists():
         # A continue/ bundle written before its config kept the time: its state has it.
-        meta["train_wall_s"] = json.loads(state_file.read_text())["state"]["wall_s"]
+        meta["train_wall_s"] = continuation_record(Path(path))["state"]["wall_s"]
     return record | {"train_wall_s": round(training_wall_s(meta), 1), "path": path}
 
 
