@@ -340,7 +340,7 @@ def test_sampler_draws_datasets_by_mixture_weight(two_datasets):
     mix = Mixture("test", {FAST: 0.8, "aloha_sim": 0.2})
     windows = TrainingWindows(two_datasets, mix)
     draws = list(mixture_sampler(windows, 20_000, seed=1))
-    share = np.mean([windows._index[i][0] == 0 for i in draws])
+    share = np.mean([windows.locate(i)[0] == 0 for i in draws])
     assert abs(share - 0.8) < 0.02
 
 
@@ -371,7 +371,7 @@ def test_goal_is_a_future_frame_and_language_or_goal_is_masked(two_datasets):
     w = TrainingWindows(two_datasets, Mixture("test", {FAST: 1.0}), window=2)
     dropped = Counter()
     for i in range(len(w)):
-        _, ei, t = w._index[i]
+        _, ei, t = w.locate(i)
         s = w[i]
         n = w.sources[0].episodes[ei][2]
         assert t <= int(s["task"]["image_primary"][0, 0, 0]) < n
@@ -390,7 +390,7 @@ def test_protocol_conditioning_gives_each_episode_its_rows_task(tmp_path):
     protocol = TrainingWindows({FAST: root}, mix, window=2, task_conditioning="protocol")
     hindsight = TrainingWindows({FAST: root}, mix, window=2)
     for i in range(len(protocol)):
-        _, ei, t = protocol._index[i]
+        _, ei, t = protocol.locate(i)
         p, h = protocol[i]["task"], hindsight[i]["task"]
         if ei == 0:  # an instruction: always read, the goal never
             assert p["pad_mask_dict"] == {"image_primary": False, "language_instruction": True}
@@ -404,7 +404,7 @@ def test_protocol_conditioning_gives_each_episode_its_rows_task(tmp_path):
 
 def test_proprio_is_normalised_and_batches_collate(two_datasets):
     w = TrainingWindows(two_datasets, Mixture("test", {FAST: 0.5, "aloha_sim": 0.5}))
-    i = next(i for i, (si, _, t) in enumerate(w._index) if si == 1 and t == 20)
+    i = next(i for i, (si, _, t) in enumerate(map(w.locate, range(len(w)))) if si == 1 and t == 20)
     p = w[i]["observation"]["proprio_bimanual"]
     assert abs(float(p[-1, 0])) < 3.0 and p.dtype == np.float32
     batch = collate_windows([w[0], w[i]])

@@ -493,15 +493,19 @@ def test_the_policy_wrapper_acts_as_the_training_path_on_recorded_frames(run):
         task_conditioning="protocol",
     )  # fmt: skip
     si = [s.name for s in windows.sources].index("widowx_sim")
-    frames = [i for i, (s, e, _) in enumerate(windows._index) if s == si and e == 0]
+    frames = [
+        i
+        for i, (s, e, _) in enumerate(map(windows.locate, range(len(windows))))
+        if s == si and e == 0
+    ]
     env_id = windows.env_id_of(frames[0])
     env = gym.make(env_id, image_size=model.config.image_size)
     policy = CrossFormerPolicy(env, best)
     assert "proprio_quadruped" in windows[frames[0]]["observation"]  # the Go1's, masked off
-    group = windows._group(si, 0)
+    group = windows.episode_group(si, 0)
     for t in (0, 1, 3, len(frames) - 1):
         sample = windows[frames[t]]
-        assert windows._index[frames[t]][2] == t
+        assert windows.locate(frames[t])[2] == t
         batch = to_model_batch(collate_windows([sample]), ckpt.language, torch.device("cpu"))
         with torch.no_grad():
             want = model.predict(batch, heads=["single_arm"])["single_arm"][0, -1]

@@ -98,17 +98,17 @@ def test_windows_give_a_future_frame_and_its_distance(nav_data):
     seen, negatives = set(), 0
     for i in range(len(windows)):
         sample = windows[i]
-        si, ei, t = windows._index[i]
+        si, ei, t = windows.locate(i)
         steps = int(sample["task"]["future_steps"])
         assert 0 <= steps <= FUTURE_HORIZON and sample["task"]["pad_mask_dict"][FUTURE]
         if sample["task"]["future_negative"]:
             # A view of the other episode, labelled the farthest distance.
             negatives += 1
             assert steps == FUTURE_HORIZON
-            views = windows._group(si, 1 - ei)["obs"]["image_nav"][()]
+            views = windows.episode_group(si, 1 - ei)["obs"]["image_nav"][()]
             assert (views == sample["task"][FUTURE]).all(axis=(1, 2, 3)).any()
             continue
-        frame = windows._group(si, ei)["obs"]["image_nav"][t + steps]
+        frame = windows.episode_group(si, ei)["obs"]["image_nav"][t + steps]
         np.testing.assert_array_equal(sample["task"][FUTURE], frame)
         seen.add(steps)
     assert len(seen) > 3

@@ -190,6 +190,11 @@ class TrainingWindows(Dataset):
         per_source = [w / s.frames for w, s in zip(self.weights, self.sources, strict=True)]
         return torch.tensor([per_source[si] for si, _, _ in self._index], dtype=torch.double)
 
+    def locate(self, index: int) -> tuple[int, int, int]:
+        """Frame ``index`` as (source, episode, frame): its dataset's place in ``sources``, the
+        episode within that dataset's split, the frame within the episode."""
+        return self._index[index]
+
     def head_of(self, index: int) -> str:
         """The action head of frame ``index``'s embodiment."""
         return self.sources[self._index[index][0]].embodiment.head
@@ -201,9 +206,9 @@ class TrainingWindows(Dataset):
     def env_id_of(self, index: int) -> str:
         """The env id that recorded frame ``index``'s episode."""
         si, ei, _ = self._index[index]
-        return str(self._group(si, ei).attrs["env_id"])
+        return str(self.episode_group(si, ei).attrs["env_id"])
 
-    def _group(self, si: int, ei: int):
+    def episode_group(self, si: int, ei: int):
         """The episode's HDF5 group, its file opened (and the group looked up) once a process."""
         if os.getpid() != self._pid:  # a DataLoader worker: h5py handles do not survive a fork
             self._files, self._groups, self._pid = {}, {}, os.getpid()
@@ -221,7 +226,9 @@ class TrainingWindows(Dataset):
         if self._image_shape is None:
             for si, s in enumerate(self.sources):
                 if s.embodiment.cameras:
-                    self._image_shape = self._group(si, 0)["obs"][s.embodiment.cameras[0]].shape[1:]
+                    self._image_shape = self.episode_group(si, 0)["obs"][
+                        s.embodiment.cameras[0]
+                    ].shape[1:]
                     break
         return np.zeros((n, *(self._image_shape or (1, 1, 3))), dtype=np.uint8)
 
@@ -230,7 +237,7 @@ class TrainingWindows(Dataset):
         s = self.sources[si]
         rng = np.random.default_rng((self.seed, index))
         try:
-            g = self._group(si, ei)
+            g = self.episode_group(si, ei)
             return self._sample(s, si, ei, g, t, rng)
         except (OSError, KeyError) as e:
             file, demo, _ = s.episodes[ei]
@@ -323,7 +330,7 @@ class TrainingWindows(Dataset):
                 if negative:
                     other = (ei + 1 + int(rng.integers(m - 1))) % m
                     frame = int(rng.integers(s.episodes[other][2]))
-                    task[future] = self._group(si, other)["obs"][FUTURE_VIEW][frame]
+                    task[future] = self.episode_group(si, other)["obs"][FUTURE_VIEW][frame]
                     task["future_steps"] = np.int64(FUTURE_HORIZON)
                 else:
                     task[future] = g["obs"][FUTURE_VIEW][future_t]
