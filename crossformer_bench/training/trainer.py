@@ -484,11 +484,12 @@ def read_continuation(path: str | Path, cfg: TrainConfig, roots: dict[str, Path]
     (the run's configuration but its length and folder), the same data recipe, the checkpoint
     of the step it names."""
     path = Path(path)
-    if not (path / CONTINUE_FILE).exists():
+    try:
+        record = continuation_record(path)
+    except FileNotFoundError:
         raise FileNotFoundError(
             f"{path}: no {CONTINUE_FILE}; --continue-from takes a copy of a run's {CONTINUE_DIR}/"
-        )
-    record = continuation_record(path)
+        ) from None
     wanted = {k: v for k, v in cfg.identity().items() if k not in CONTINUE_FREE}
     diff = identity_diff(record.get("identity", {}), wanted)
     if diff:
@@ -518,8 +519,7 @@ def init_weights(model, path: str, policy: str, model_config: dict) -> dict[str,
     load_weights(model, ckpt)
     record = {k: ckpt.meta.get(k) for k in ("step", "val_mse", "model_sha256")}
     meta = dict(ckpt.meta)
-    state_file = Path(path) / CONTINUE_FILE
-    if "train_wall_s" not in meta and state_file.exists():
+    if "train_wall_s" not in meta and (Path(path) / CONTINUE_FILE).exists():
         # A continue/ bundle written before its config kept the time: its state has it.
         meta["train_wall_s"] = continuation_record(Path(path))["state"]["wall_s"]
     return record | {"train_wall_s": round(training_wall_s(meta), 1), "path": path}
