@@ -404,7 +404,7 @@ def test_protocol_conditioning_gives_each_episode_its_rows_task(tmp_path):
 
 def test_proprio_is_normalised_and_batches_collate(two_datasets):
     w = TrainingWindows(two_datasets, Mixture("test", {FAST: 0.5, "aloha_sim": 0.5}))
-    i = next(i for i, (si, _, t) in enumerate(map(w.locate, range(len(w)))) if si == 1 and t == 20)
+    i = next(i for i in range(len(w)) if w.locate(i)[::2] == (1, 20))
     p = w[i]["observation"]["proprio_bimanual"]
     assert abs(float(p[-1, 0])) < 3.0 and p.dtype == np.float32
     batch = collate_windows([w[0], w[i]])

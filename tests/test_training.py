@@ -493,11 +493,7 @@ def test_the_policy_wrapper_acts_as_the_training_path_on_recorded_frames(run):
         task_conditioning="protocol",
     )  # fmt: skip
     si = [s.name for s in windows.sources].index("widowx_sim")
-    frames = [
-        i
-        for i, (s, e, _) in enumerate(map(windows.locate, range(len(windows))))
-        if s == si and e == 0
-    ]
+    frames = [i for i in range(len(windows)) if windows.locate(i)[:2] == (si, 0)]
     env_id = windows.env_id_of(frames[0])
     env = gym.make(env_id, image_size=model.config.image_size)
     policy = CrossFormerPolicy(env, best)
