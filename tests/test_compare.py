@@ -88,6 +88,21 @@ def test_rows_embodiments_and_overall_on_shared_seeds(tmp_path):
     assert again == c  # the bootstrap is seeded
 
 
+def test_a_single_pair_is_no_evidence_however_it_differs(tmp_path):
+    """A bootstrap over one seed never varies; the paper protocol's Go1 row is one run."""
+    a = compare_runs(
+        load_run(_run(tmp_path, "a", [(NAV, 0, 0.998)])),
+        load_run(_run(tmp_path, "b", [(NAV, 0, 0.997)])),
+    )
+    (row,), (group, overall) = a.rows, a.groups
+    assert row.p_value == 1.0 and group.p_value == 1.0 and overall.p_value == 1.0
+    assert group.verdict(0.05, "a", "b") == "cannot tell"
+    many = [(NAV, i, 1.0) for i in range(12)]
+    fewer = [(NAV, i, 0.0) for i in range(12)]
+    c = compare_runs(load_run(_run(tmp_path, "c", many)), load_run(_run(tmp_path, "d", fewer)))
+    assert c.groups[0].p_value == pytest.approx(2.0**-11)  # a sign test's floor at 12 pairs
+
+
 def test_runs_of_other_episodes_are_refused(tmp_path):
     eps = _success(UNCAP, [1, 0, 1])
     a = load_run(_run(tmp_path, "a", eps, fingerprints={UNCAP: "abc", SUSHI: "x"}))

@@ -224,14 +224,20 @@ def _stratified_means(
     return out
 
 
-def _interval(samples: np.ndarray, observed: float) -> tuple[tuple[float, float], float]:
-    """A percentile 95% interval and the two-sided bootstrap p-value of a zero difference (at
-    least one over the resamples: no smaller p can be told from them)."""
+def _interval(
+    samples: np.ndarray, observed: float, pairs: int
+) -> tuple[tuple[float, float], float]:
+    """A percentile 95% interval and the two-sided bootstrap p-value of a zero difference over
+    ``pairs`` paired seeds. The p is at least one over the resamples (no smaller p can be told
+    from them) and at least what an exact sign test of ``pairs`` pairs can reach, 2^(1 - pairs):
+    a bootstrap of one pair (the paper protocol's single Go1 run) never varies, which is no
+    evidence of a difference."""
     lo, hi = np.quantile(samples, [0.025, 0.975])
+    floor = max(1 / len(samples), 2.0 ** (1 - pairs))
     if np.ptp(samples) == 0:
-        return (float(lo), float(hi)), 1.0 if observed == 0 else 0.0
+        return (float(lo), float(hi)), 1.0 if observed == 0 else min(1.0, floor)
     tail = min(np.mean(samples <= 0), np.mean(samples >= 0))
-    return (float(lo), float(hi)), float(np.clip(2 * tail, 1 / len(samples), 1.0))
+    return (float(lo), float(hi)), float(np.clip(2 * tail, floor, 1.0))
 
 
 def compare_runs(
@@ -258,7 +264,7 @@ def compare_runs(
         metric = specs[env_id].metric
         p, test = paired_test(metric, pairs[:, 0].tolist(), pairs[:, 1].tolist())
         d = pairs[:, 0] - pairs[:, 1]
-        ci, _ = _interval(_stratified_means([d], rng, resamples)[:, 0], float(d.mean()))
+        ci, _ = _interval(_stratified_means([d], rng, resamples)[:, 0], float(d.mean()), len(d))
         raw.append((env_id, metric, pairs, p, test, ci))
         diffs.append(d)
     adjusted = holm([r[3] for r in raw])
@@ -306,12 +312,12 @@ def _groups(
     for label, cols in embodiments.items():
         w = sizes[cols] / sizes[cols].sum()
         s, o = samples[:, cols] @ w, float(observed[cols] @ w)
-        ci, p = _interval(s, o)
+        ci, p = _interval(s, o, int(sizes[cols].sum()))
         groups.append(GroupComparison(label, int(sizes[cols].sum()), o, ci, p))
         emb_samples.append(s)
         emb_observed.append(o)
     overall = np.mean(emb_samples, axis=0)
-    ci, p = _interval(overall, float(np.mean(emb_observed)))
+    ci, p = _interval(overall, float(np.mean(emb_observed)), int(sizes.sum()))
     groups.append(GroupComparison("overall", int(sizes.sum()), float(np.mean(emb_observed)), ci, p))
     return tuple(groups)
 
