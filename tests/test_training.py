@@ -63,6 +63,7 @@ def test_training_writes_a_run_folder_and_picks_the_best_checkpoint(run):
     ):
         assert (out / name).exists(), name
     assert list((out / "tb").iterdir())
+    assert b"\r" not in (out / "metrics.csv").read_bytes()  # LF, as every CSV the project writes
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     val = [r for r in rows if r["split"] == "val" and r["metric"] == "mse"]
     assert [int(r["step"]) for r in val] == [10, 20]

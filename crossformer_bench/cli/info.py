@@ -62,13 +62,14 @@ def checkpoints_table(board: Path | None = None) -> tuple[Table, str]:
             )
     table = Table(title="shipped checkpoints (--checkpoint NAME)")
     for col in ("name", "policy", "config", "parameters", "data", "training", "board"):
-        table.add_column(col, no_wrap=col != "board")
+        fixed = col in ("name", "policy", "config", "parameters")
+        table.add_column(col, no_wrap=fixed, overflow="ellipsis" if fixed else "fold")
     for c in shipped.shipped_checkpoints().values():
         try:
             default = shipped.default_checkpoint(c.policy)
         except shipped.CheckpointNotFound:
             default = None
-        data = c.meta.get("mixture", "")
+        data = c.meta.get("mixture", "").replace(",", ", ")  # a scaled mixture wraps at its factors
         if len(c.datasets) > 1:
             data += f" ({len(c.datasets)} datasets)"
         init_step = (c.meta.get("init_from") or {}).get("step")

@@ -139,7 +139,7 @@ def select_checkpoint(
         progress(f"{ckpt.name}: dev mean {mean:.3f} over {len(rows)} rows x {trials} trials")
     mean, step, ckpt, per_row = max(table, key=lambda t: (t[0], t[1]))
     buf = io.StringIO()
-    out = csv.writer(buf)
+    out = csv.writer(buf, lineterminator="\n")
     out.writerow(["step", "env_id", "trials", "score"])
     for _, s, _, scores in table:
         for env_id, score in scores.items():

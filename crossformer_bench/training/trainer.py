@@ -324,7 +324,7 @@ class _Log:
         if not new and step:
             truncate_metrics(self.path, step)
         self.file = self.path.open("a", newline="")
-        self.csv = csv.writer(self.file)
+        self.csv = csv.writer(self.file, lineterminator="\n")
         if new:
             self.csv.writerow(["step", "wall_s", "split", "metric", "value"])
         self.tb = SummaryWriter(str(out / "tb"), purge_step=step + 1 if step else None)
