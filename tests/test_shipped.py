@@ -14,6 +14,7 @@ import pytest
 
 from crossformer_bench.assets import ASSETS_DIR
 from crossformer_bench.data.datasets import get_dataset
+from crossformer_bench.data.mixture import get_mixture, paper_mixture
 from crossformer_bench.policies import ChunkExecutor, make_policy
 from crossformer_bench.policies.checkpoint import FORMAT
 from crossformer_bench.spec import EMBODIMENTS, ENVS
@@ -41,9 +42,16 @@ ROWS = [
 
 
 def test_the_crossformer_checkpoint_ships_on_the_paper_mixture():
+    """Every dataset of the paper's mixture in its batches: the paper's weights, or (a cooldown,
+    a later stage of training) those weights with some datasets' scaled, none dropped."""
     meta = SHIPPED["crossformer_cpu"]
     assert meta["policy"] == "crossformer" and meta["policy_config"] == "cpu"
-    assert meta["mixture"] == "crossformer_paper" and meta["layout"] == "per_head"
+    assert meta["layout"] == "per_head"
+    mixture = meta["mixture"]
+    assert mixture == "crossformer_paper" or mixture.startswith("scaled:")
+    assert dict(meta["mixture_weights"]) == pytest.approx(dict(get_mixture(mixture).weights))
+    assert set(meta["datasets"]) == set(paper_mixture().weights)
+    assert all(w > 0 for w in meta["mixture_weights"].values())
 
 
 # Shipped in float32: its float16 export scored FlipPot 0.12, the run's weights 0.19 (LEARNERS).
